@@ -1,0 +1,1 @@
+//! Experiment configuration: schema, loading with extends and --set, error spans.

@@ -1,0 +1,1 @@
+//! Behaviour-cloning datasets: polars schema and parquet I/O.

@@ -1,0 +1,1 @@
+//! Evaluation grids, closed-loop episodes and metrics.

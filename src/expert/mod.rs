@@ -1,0 +1,1 @@
+//! Model-predictive experts: quadruped convex MPC and biped DCM stepper.

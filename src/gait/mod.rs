@@ -1,0 +1,1 @@
+//! Gaits and contact schedules, with switching at any time.

@@ -1,0 +1,1 @@
+//! Goal representations as composable feature blocks.

@@ -1,0 +1,1 @@
+//! MLP policies: normalisation, behaviour-cloning training, checkpoints, closed-loop inference.
