@@ -11,5 +11,6 @@ pub mod goal;
 pub mod plot;
 pub mod policy;
 pub mod robot;
-pub mod sim;
+// `sim` joins once the robot model lands (it builds on `robot::RobotDescription`).
+// pub mod sim;
 pub mod stages;

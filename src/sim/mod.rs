@@ -1,1 +1,68 @@
-//! rapier3d simulation of a robot on flat ground: actuation, state readout, contacts, pushes, termination.
+//! rapier3d simulation of a robot on flat ground: actuation, state readout, contacts, pushes,
+//! termination, and the episode loop with its [`Controller`] trait.
+//!
+//! The simulator is built from our own [`crate::robot`] model; rapier (f32, glam) stays inside
+//! this module. It knows nothing of experts or policies.
+
+mod actuation;
+mod contact;
+mod convert;
+mod episode;
+mod options;
+mod push;
+mod simulator;
+mod stand;
+mod state;
+mod termination;
+mod world;
+
+pub use actuation::Actuation;
+pub use episode::{run_episode, state_vectors, Controller, EpisodeOptions, EpisodeOutcome, TraceSample};
+pub use options::SimOptions;
+pub use push::Push;
+pub use simulator::Simulator;
+pub use stand::{PdHoldController, PdTrajectoryController};
+pub use state::RobotState;
+pub use termination::{TerminationLimits, TerminationReason};
+
+/// Errors of the simulation layer.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// A setting is out of range.
+    #[error("simulation option `{key}`: expected {expected}, got {got}")]
+    Option {
+        /// The option's name.
+        key: &'static str,
+        /// What is accepted.
+        expected: &'static str,
+        /// What was given.
+        got: String,
+    },
+    /// A vector has the wrong length.
+    #[error("{what}: expected {expected}, got {got}")]
+    Dimension {
+        /// Which vector.
+        what: &'static str,
+        /// Expected size.
+        expected: String,
+        /// Given size.
+        got: String,
+    },
+    /// A name does not match any link of the robot.
+    #[error("unknown link `{link}` (links: {known})")]
+    UnknownLink {
+        /// The name asked for.
+        link: String,
+        /// The names available.
+        known: String,
+    },
+    /// NaN or infinity where a finite value is required.
+    #[error("non-finite values in {0}")]
+    NonFinite(&'static str),
+    /// The robot cannot be turned into a rapier multibody.
+    #[error("cannot build the simulation: {0}")]
+    Build(String),
+    /// An invariant of this module broke (a bug).
+    #[error("internal simulator error: {0}")]
+    Internal(&'static str),
+}

@@ -1,0 +1,103 @@
+//! The goal feature blocks a policy can be conditioned on, and their column layout.
+
+use serde::{Deserialize, Serialize};
+
+/// One block of goal features.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GoalBlock {
+    /// The next `horizon` contact switches of every foot: mode after the switch (0/1), target
+    /// foot position in the base frame (zeros when the foot breaks contact), time to the switch.
+    Contact {
+        /// Number of switches per foot.
+        horizon: usize,
+    },
+    /// Commanded base velocity (vx, vy, yaw rate).
+    Velocity,
+    /// Gait id as a one-hot vector over the experiment's gaits.
+    Gait,
+    /// Phase φ ∈ [0, 1) of the current gait cycle.
+    Phase,
+}
+
+/// Whether a feature is z-scored by the policy's normaliser or passed raw.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FeatureScaling {
+    /// Z-scored with training-split statistics.
+    Normalised,
+    /// Passed through (flags, one-hots, phase).
+    Raw,
+}
+
+/// A named feature with its scaling.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Feature {
+    /// Column name in the dataset.
+    pub name: String,
+    /// How the policy scales it.
+    pub scaling: FeatureScaling,
+}
+
+impl GoalBlock {
+    /// Parses a block name as written in `[goals]` (`contact`, `velocity`, `gait`, `phase`).
+    pub fn parse(name: &str, contact_horizon: usize) -> Option<Self> {
+        match name {
+            "contact" => Some(GoalBlock::Contact { horizon: contact_horizon }),
+            "velocity" => Some(GoalBlock::Velocity),
+            "gait" => Some(GoalBlock::Gait),
+            "phase" => Some(GoalBlock::Phase),
+            _ => None,
+        }
+    }
+
+    /// The block's short name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            GoalBlock::Contact { .. } => "contact",
+            GoalBlock::Velocity => "velocity",
+            GoalBlock::Gait => "gait",
+            GoalBlock::Phase => "phase",
+        }
+    }
+
+    /// The block's features in column order, for `feet` foot names and `gaits` gait names.
+    pub fn features(&self, feet: &[String], gaits: &[String]) -> Vec<Feature> {
+        let norm = |name: String| Feature { name, scaling: FeatureScaling::Normalised };
+        let raw = |name: String| Feature { name, scaling: FeatureScaling::Raw };
+        match self {
+            GoalBlock::Contact { horizon } => {
+                let mut out = Vec::new();
+                for k in 0..*horizon {
+                    for foot in feet {
+                        out.push(raw(format!("goal_contact{k}_{foot}_mode")));
+                        for axis in ["x", "y", "z"] {
+                            out.push(norm(format!("goal_contact{k}_{foot}_target_{axis}")));
+                        }
+                        out.push(norm(format!("goal_contact{k}_{foot}_time")));
+                    }
+                }
+                out
+            }
+            GoalBlock::Velocity => ["vx", "vy", "yaw_rate"]
+                .iter()
+                .map(|a| raw(format!("goal_cmd_{a}")))
+                .collect(),
+            GoalBlock::Gait => gaits.iter().map(|g| raw(format!("goal_gait_{g}"))).collect(),
+            GoalBlock::Phase => vec![raw("goal_phase".to_string())],
+        }
+    }
+}
+
+/// The paper's four goal representations by preset name.
+pub fn preset(name: &str) -> Option<Vec<GoalBlock>> {
+    let c = GoalBlock::Contact { horizon: 1 };
+    let blocks = match name {
+        "con" => vec![c],
+        "vel_gait" => vec![GoalBlock::Velocity, GoalBlock::Gait, GoalBlock::Phase],
+        "vel_gait_con" => vec![GoalBlock::Velocity, GoalBlock::Gait, GoalBlock::Phase, c],
+        "con_gait" => vec![c, GoalBlock::Gait],
+        _ => return None,
+    };
+    Some(blocks)
+}

@@ -1,0 +1,40 @@
+//! Simulation settings: step size, solver effort, contact stiffness, actuation mode.
+
+use serde::{Deserialize, Serialize};
+
+use super::actuation::Actuation;
+
+/// How the simulator integrates and actuates the robot.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimOptions {
+    /// Physics step, seconds (1 kHz by default, as upstream).
+    pub dt: f64,
+    /// rapier solver iterations (substeps) per step. Each costs a mass-matrix factorisation;
+    /// stance and trotting behave the same at 1..8 (see BENCHMARKS.md), so 1 is the default.
+    pub solver_iterations: usize,
+    /// Natural frequency (Hz) of the foot–ground contact spring; stiffer = less penetration.
+    pub contact_frequency: f64,
+    /// Damping ratio of the foot–ground contact spring.
+    pub contact_damping_ratio: f64,
+    /// Ground friction coefficient; `None` takes the robot description's.
+    pub friction: Option<f64>,
+    /// Whether links of the robot collide with each other.
+    pub self_collision: bool,
+    /// How controller commands turn into torques.
+    pub actuation: Actuation,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        Self {
+            dt: 0.001,
+            solver_iterations: 1,
+            contact_frequency: 300.0,
+            contact_damping_ratio: 5.0,
+            friction: None,
+            self_collision: false,
+            actuation: Actuation::Torque,
+        }
+    }
+}
