@@ -11,6 +11,5 @@ pub mod goal;
 pub mod plot;
 pub mod policy;
 pub mod robot;
-// `sim` joins once the robot model lands (it builds on `robot::RobotDescription`).
-// pub mod sim;
+pub mod sim;
 pub mod stages;

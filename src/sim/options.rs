@@ -23,6 +23,8 @@ pub struct SimOptions {
     pub self_collision: bool,
     /// How controller commands turn into torques.
     pub actuation: Actuation,
+    /// Whether the ground plane exists (off for fixed-base tests hanging in the air).
+    pub ground: bool,
 }
 
 impl Default for SimOptions {
@@ -35,6 +37,7 @@ impl Default for SimOptions {
             friction: None,
             self_collision: false,
             actuation: Actuation::Torque,
+            ground: true,
         }
     }
 }

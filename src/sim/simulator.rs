@@ -153,7 +153,7 @@ impl Simulator {
         for (j, &link) in w.joint_links.iter().enumerate() {
             let l = mb.link(link).ok_or(SimError::Internal("joint link missing"))?;
             let current = l.joint().coords()[3];
-            disp[l.assembly_id] = (q[nb + j] as f32) - current;
+            disp[l.assembly_id()] = (q[nb + j] as f32) - current;
         }
         mb.apply_displacements(&disp);
         // Velocities: rapier's free root uses the COM's linear velocity in world axes.

@@ -74,6 +74,18 @@ impl std::fmt::Display for TerminationReason {
 }
 
 impl TerminationLimits {
+    /// The limits a robot description declares (`[termination]` of robot.toml).
+    pub fn from_description(desc: &crate::robot::RobotDescription) -> Self {
+        let t = &desc.termination;
+        Self {
+            min_height: t.base_height_min,
+            max_height: t.base_height_max,
+            max_pitch: t.max_pitch_deg.to_radians(),
+            max_roll: t.max_roll_deg.to_radians(),
+            ..Self::default()
+        }
+    }
+
     /// Checks a state; `None` while the robot is fine.
     pub fn check(&self, state: &RobotState) -> Option<TerminationReason> {
         if !state.is_finite() {

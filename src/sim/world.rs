@@ -127,7 +127,7 @@ pub(crate) fn build_world(desc: &RobotDescription, options: &SimOptions) -> Resu
                 .restitution(0.0)
                 .position(pose_to_rapier(&pose))
                 .build();
-            cols.push(physics.insert_collider(col, h));
+            cols.push(physics.insert_collider(col, Some(h)));
         }
         colliders_of_body.push(cols);
         handles.push(h);
@@ -204,15 +204,16 @@ pub(crate) fn build_world(desc: &RobotDescription, options: &SimOptions) -> Resu
         joint_assembly[j] = mb
             .link(link.id)
             .ok_or(SimError::Internal("link id"))?
-            .assembly_id;
+            .assembly_id();
     }
 
     // Ground: a fixed half-space through z = 0.
     let ground_body = physics.insert_body(RigidBodyBuilder::fixed().build());
-    let ground = physics.insert_collider(
-        ColliderBuilder::halfspace(Vector::Z).friction(friction).restitution(0.0).build(),
-        ground_body,
-    );
+    let mut ground_collider = ColliderBuilder::halfspace(nalgebra::Unit::new_unchecked(Vector::Z)).friction(friction).restitution(0.0);
+    if !options.ground {
+        ground_collider = ground_collider.sensor(true).collision_groups(InteractionGroups::none());
+    }
+    let ground = physics.insert_collider(ground_collider.build(), Some(ground_body));
 
     let mut feet = Vec::new();
     for name in &desc.feet {
@@ -228,7 +229,7 @@ pub(crate) fn build_world(desc: &RobotDescription, options: &SimOptions) -> Resu
         feet.push(FootSite { body, offset_in_rapier_frame: offset.coords, collider });
     }
 
-    let torque_limits = model.joint_limits().iter().map(|l| l.effort).collect();
+    let torque_limits = desc.torque_limits.clone();
     let _ = multibody_handles;
     Ok(BuiltWorld {
         physics,
