@@ -43,7 +43,9 @@ impl GoalBlock {
     /// Parses a block name as written in `[goals]` (`contact`, `velocity`, `gait`, `phase`).
     pub fn parse(name: &str, contact_horizon: usize) -> Option<Self> {
         match name {
-            "contact" => Some(GoalBlock::Contact { horizon: contact_horizon }),
+            "contact" => Some(GoalBlock::Contact {
+                horizon: contact_horizon,
+            }),
             "velocity" => Some(GoalBlock::Velocity),
             "gait" => Some(GoalBlock::Gait),
             "phase" => Some(GoalBlock::Phase),
@@ -63,8 +65,14 @@ impl GoalBlock {
 
     /// The block's features in column order, for `feet` foot names and `gaits` gait names.
     pub fn features(&self, feet: &[String], gaits: &[String]) -> Vec<Feature> {
-        let norm = |name: String| Feature { name, scaling: FeatureScaling::Normalised };
-        let raw = |name: String| Feature { name, scaling: FeatureScaling::Raw };
+        let norm = |name: String| Feature {
+            name,
+            scaling: FeatureScaling::Normalised,
+        };
+        let raw = |name: String| Feature {
+            name,
+            scaling: FeatureScaling::Raw,
+        };
         match self {
             GoalBlock::Contact { horizon } => {
                 let mut out = Vec::new();
@@ -83,7 +91,10 @@ impl GoalBlock {
                 .iter()
                 .map(|a| raw(format!("goal_cmd_{a}")))
                 .collect(),
-            GoalBlock::Gait => gaits.iter().map(|g| raw(format!("goal_gait_{g}"))).collect(),
+            GoalBlock::Gait => gaits
+                .iter()
+                .map(|g| raw(format!("goal_gait_{g}")))
+                .collect(),
             GoalBlock::Phase => vec![raw("goal_phase".to_string())],
         }
     }

@@ -24,7 +24,10 @@ pub fn write_blocks(
     for block in blocks {
         let width = block_width(block, inputs.switches.len(), inputs.n_gaits);
         if offset + width > out.len() {
-            return Err(GoalError::BufferTooSmall { need: offset + width, have: out.len() });
+            return Err(GoalError::BufferTooSmall {
+                need: offset + width,
+                have: out.len(),
+            });
         }
         let dst = &mut out[offset..offset + width];
         match block {
@@ -32,7 +35,10 @@ pub fn write_blocks(
                 let mut i = 0;
                 for k in 0..*horizon {
                     for foot in inputs.switches {
-                        let s = foot.get(k).ok_or(GoalError::MissingSwitch { k, have: foot.len() })?;
+                        let s = foot.get(k).ok_or(GoalError::MissingSwitch {
+                            k,
+                            have: foot.len(),
+                        })?;
                         dst[i] = if s.in_contact_after { 1.0 } else { 0.0 };
                         dst[i + 1..i + 4].copy_from_slice(&s.target_base);
                         dst[i + 4] = s.time_to_switch.max(0.0);
@@ -43,7 +49,10 @@ pub fn write_blocks(
             GoalBlock::Velocity => dst.copy_from_slice(&inputs.command),
             GoalBlock::Gait => {
                 if inputs.gait_index >= inputs.n_gaits {
-                    return Err(GoalError::GaitIndex { index: inputs.gait_index, n: inputs.n_gaits });
+                    return Err(GoalError::GaitIndex {
+                        index: inputs.gait_index,
+                        n: inputs.n_gaits,
+                    });
                 }
                 dst.fill(0.0);
                 dst[inputs.gait_index] = 1.0;

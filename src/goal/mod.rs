@@ -46,10 +46,17 @@ mod tests {
 
     #[test]
     fn presets_have_the_paper_widths_for_go2() {
-        let feet: Vec<String> = ["FL", "FR", "RL", "RR"].iter().map(|s| s.to_string()).collect();
+        let feet: Vec<String> = ["FL", "FR", "RL", "RR"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
         let gaits = vec!["trot".to_string(), "jump".to_string()];
         let width = |p: &str| -> usize {
-            preset(p).unwrap().iter().map(|b| b.features(&feet, &gaits).len()).sum()
+            preset(p)
+                .unwrap()
+                .iter()
+                .map(|b| b.features(&feet, &gaits).len())
+                .sum()
         };
         // UPSTREAM: contact goal +20 for Go2; velocity goal +5 (v 3, ω... here vx, vy, yaw rate)
         assert_eq!(width("con"), 20);
@@ -65,10 +72,25 @@ mod tests {
 
     #[test]
     fn blocks_are_written_in_layout_order() {
-        let sw = FootSwitch { in_contact_after: true, target_base: [0.2, 0.1, -0.3], time_to_switch: 0.12 };
+        let sw = FootSwitch {
+            in_contact_after: true,
+            target_base: [0.2, 0.1, -0.3],
+            time_to_switch: 0.12,
+        };
         let switches = vec![vec![sw; 2]; 2];
-        let inputs = GoalInputs { switches: &switches, command: [0.4, 0.0, 0.1], gait_index: 1, n_gaits: 2, phase: 0.25 };
-        let blocks = [GoalBlock::Velocity, GoalBlock::Gait, GoalBlock::Phase, GoalBlock::Contact { horizon: 2 }];
+        let inputs = GoalInputs {
+            switches: &switches,
+            command: [0.4, 0.0, 0.1],
+            gait_index: 1,
+            n_gaits: 2,
+            phase: 0.25,
+        };
+        let blocks = [
+            GoalBlock::Velocity,
+            GoalBlock::Gait,
+            GoalBlock::Phase,
+            GoalBlock::Contact { horizon: 2 },
+        ];
         let mut out = vec![0.0; 3 + 2 + 1 + 20];
         let end = write_blocks(&blocks, &inputs, &mut out, 0).unwrap();
         assert_eq!(end, out.len());
