@@ -206,11 +206,11 @@ fn bad_urdf_is_rejected_with_element_and_name() {
         &mut data,
         &DVector::from_vec(vec![std::f64::consts::FRAC_PI_2]),
     );
-    // Joint frame yawed 90 deg: its y axis is world -x; rotating +90 deg about it swings -z to world -y... check the tip.
+    // Joint frame yawed 90 deg (its x is world +y); +90 deg about its y maps the tip offset (0, 0, -2)
+    // to (-2, 0, 0) in the joint frame, i.e. world (0, -2, 0) from the joint at (0, 0, 1).
     let tip = data.frame_position(model.frame_id("tip").unwrap());
     assert!(
-        (tip - nalgebra::Vector3::new(0.0, -2.0, 1.0)).norm() < 1e-12
-            || (tip - nalgebra::Vector3::new(0.0, 2.0, 1.0)).norm() < 1e-12,
+        (tip - nalgebra::Vector3::new(0.0, -2.0, 1.0)).norm() < 1e-12,
         "{tip}"
     );
 }
