@@ -29,6 +29,7 @@ mod dynamics;
 mod error;
 mod kinematics;
 mod model;
+mod perturbation;
 pub mod urdf;
 
 pub use com::{center_of_mass, center_of_mass_velocity, com_from_placements};
@@ -45,4 +46,8 @@ pub use kinematics::{
 pub use model::{
     BaseKind, BodyJoint, CollisionGeometry, CollisionShape, Frame, FrameId, JointLimits, JointType,
     Link, RobotModel, GRAVITY,
+};
+pub use perturbation::{
+    ContactPerturbation, GroupValues, PerturbationError, PerturbationOptions, Perturbed,
+    VelocityRows,
 };
