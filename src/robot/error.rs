@@ -51,4 +51,12 @@ pub enum RobotError {
         /// What was expected and what was found.
         message: String,
     },
+    /// A configuration given by the user has the wrong size or non-finite values.
+    #[error("configuration: expected {expected}, got {got}")]
+    Configuration {
+        /// What was expected.
+        expected: String,
+        /// What was given.
+        got: String,
+    },
 }

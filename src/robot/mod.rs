@@ -19,7 +19,12 @@
 //! - dynamics: [`crba`], [`rnea`], [`nonlinear_effects`], [`gravity_torques`], [`forward_dynamics`].
 //! - configuration: [`integrate`], [`integrate_into`], [`difference`], [`normalize_configuration`].
 //! - com: [`center_of_mass`], [`com_from_placements`], [`center_of_mass_velocity`].
-//! - description: [`RobotDescription::load`] (robots/<name>/robot.toml), [`TerminationThresholds`].
+//! - description: [`RobotDescription::load`] (robots/<name>/robot.toml), `load_with_base`,
+//!   `nominal_q`, `sim_steps_per_control`, [`TerminationThresholds::violation`].
+//! - perturbation: [`ContactPerturbation`] (`new(desc, PerturbationOptions)`, `sample(q, v,
+//!   contact, rng)`, `draw`, `project`, `constraint_matrix`, `constraint_row_space`,
+//!   `project_with`, `lowest_foot_clearance`), [`GroupValues`], [`VelocityRows`].
+//! - inspect: [`inspect`] (JSON at q), [`configuration_from_values`] (full q or joints only).
 
 mod com;
 mod configuration;
@@ -27,6 +32,7 @@ mod data;
 mod description;
 mod dynamics;
 mod error;
+mod inspect;
 mod kinematics;
 mod model;
 mod perturbation;
@@ -38,6 +44,7 @@ pub use data::RobotData;
 pub use description::{RobotDescription, TerminationThresholds};
 pub use dynamics::{crba, forward_dynamics, gravity_torques, nonlinear_effects, rnea};
 pub use error::RobotError;
+pub use inspect::{configuration_from_values, inspect};
 pub use kinematics::{
     forward_kinematics, forward_kinematics_acceleration, forward_kinematics_velocity,
     frame_classical_acceleration, frame_jacobian, frame_jacobian_into, frame_jdot_v,
