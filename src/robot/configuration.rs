@@ -120,9 +120,7 @@ pub fn normalize_configuration(model: &RobotModel, q: &mut DVector<f64>) {
     if model.base == BaseKind::Floating {
         let n = (q[3] * q[3] + q[4] * q[4] + q[5] * q[5] + q[6] * q[6]).sqrt();
         if n > 0.0 {
-            for k in 3..7 {
-                q[k] /= n;
-            }
+            q.rows_mut(3, 4).unscale_mut(n);
         }
     }
 }

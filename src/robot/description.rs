@@ -277,7 +277,7 @@ impl RobotDescription {
             ));
         }
         let t = raw.termination;
-        if !(t.base_height_min < t.base_height_max) {
+        if t.base_height_min.partial_cmp(&t.base_height_max) != Some(std::cmp::Ordering::Less) {
             return Err(bad(
                 "termination.base_height_min",
                 format!(

@@ -42,9 +42,7 @@ pub fn configuration_from_values(
                     got: "zero".into(),
                 });
             }
-            for k in 3..7 {
-                q[k] /= norm;
-            }
+            q.rows_mut(3, 4).unscale_mut(norm);
         }
         return Ok(q);
     }

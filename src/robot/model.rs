@@ -483,6 +483,11 @@ impl RobotModel {
         &self.joint_names
     }
 
+    /// Index (into `links()`) of the body moved by actuated joint `joint`.
+    pub fn joint_body(&self, joint: usize) -> usize {
+        self.joint_body[joint]
+    }
+
     /// Actuated joint limits in model order.
     pub fn joint_limits(&self) -> &[JointLimits] {
         &self.joint_limits
