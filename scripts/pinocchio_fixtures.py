@@ -8,7 +8,8 @@ Usage (from the repository root; versions in scripts/requirements-oracles.txt):
 Writes tests/fixtures/pinocchio/{go2,bolt}.json. For each robot: seeded random (q, v, a) with a
 free-flyer root (and a few with a fixed base), and per sample the world placement of every link
 frame, LOCAL_WORLD_ALIGNED foot Jacobians, classical foot J̇v (forwardKinematics(q, v, 0)), the
-symmetrised CRBA mass matrix, RNEA, nonlinear effects, generalised gravity and the centre of mass.
+symmetrised CRBA mass matrix, RNEA, nonlinear effects, generalised gravity, the centre of mass
+and its Jacobian.
 tests/robot_pinocchio.rs compares gaitlab against these to 1e-8. CI does not run this script.
 """
 import json
@@ -79,6 +80,7 @@ def sample(model, data, q, v, a, feet, link_names):
     out["nle"] = vec(pin.nonLinearEffects(model, data, q, v))
     out["gravity"] = vec(pin.computeGeneralizedGravity(model, data, q))
     out["com"] = vec(pin.centerOfMass(model, data, q))
+    out["com_jacobian"] = rows(pin.jacobianCenterOfMass(model, data, q))
     return out
 
 

@@ -4,10 +4,10 @@
 use std::path::PathBuf;
 
 use gaitlab::robot::{
-    center_of_mass, center_of_mass_velocity, crba, difference, forward_dynamics,
-    forward_kinematics, forward_kinematics_velocity, frame_jacobian, frame_jdot_v, frame_velocity,
-    gravity_torques, integrate, nonlinear_effects, rnea, BaseKind, CollisionGeometry, RobotData,
-    RobotModel, GRAVITY,
+    center_of_mass, center_of_mass_jacobian, center_of_mass_velocity, crba, difference,
+    forward_dynamics, forward_kinematics, forward_kinematics_velocity, frame_jacobian,
+    frame_jdot_v, frame_velocity, gravity_torques, integrate, nonlinear_effects, rnea, BaseKind,
+    CollisionGeometry, RobotData, RobotModel, GRAVITY,
 };
 use nalgebra::{DMatrix, DVector, Rotation3, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
@@ -327,6 +327,8 @@ fn gravity_on_the_floating_base_is_the_weight_acting_at_the_com() {
         let p_local = (&m * &v).rows(0, 3).into_owned();
         let p_world = rot * Vector3::new(p_local[0], p_local[1], p_local[2]);
         assert!((p_world / model.total_mass() - vc).norm() < 1e-12);
+        let jcom = center_of_mass_jacobian(&model, &mut data, &q);
+        assert!((&jcom * &v - vc).norm() < 1e-12);
     }
 }
 
@@ -380,4 +382,12 @@ fn frame_jacobian_rows_linear_then_angular_in_world_axes() {
     // The calf joint (index 2, v index 8) turns about the world direction of the base y axis (= -x world).
     let calf = jac.column(8).into_owned();
     assert!((calf[3] + 1.0).abs() < 1e-12 && calf[4].abs() < 1e-12 && calf[5].abs() < 1e-12);
+}
+
+#[test]
+fn model_and_description_are_shareable_across_threads() {
+    fn assert_send_sync<T: Send + Sync>() {}
+    assert_send_sync::<RobotModel>();
+    assert_send_sync::<RobotData>();
+    assert_send_sync::<gaitlab::robot::RobotDescription>();
 }

@@ -1,12 +1,12 @@
 //! gaitlab's model against Pinocchio fixtures (scripts/pinocchio_fixtures.py, committed JSON):
 //! placements of every link frame, foot Jacobians and J̇v, mass matrix, RNEA, nle, gravity, COM,
-//! total mass, for a floating and a fixed base, to 1e-8.
+//! COM Jacobian, total mass, for a floating and a fixed base (COM only floating), to 1e-8.
 
 use std::path::PathBuf;
 
 use gaitlab::robot::{
-    center_of_mass, crba, forward_kinematics, frame_jacobian, frame_jdot_v, gravity_torques,
-    nonlinear_effects, rnea, BaseKind, RobotModel,
+    center_of_mass, center_of_mass_jacobian, crba, forward_kinematics, frame_jacobian,
+    frame_jdot_v, gravity_torques, nonlinear_effects, rnea, BaseKind, RobotModel,
 };
 use nalgebra::DVector;
 use serde_json::Value;
@@ -141,6 +141,12 @@ fn check_robot(name: &str) {
             if base == BaseKind::Floating {
                 let com = center_of_mass(&model, &mut data, &q);
                 assert_close(&tag("com"), com.as_slice(), &numbers(&sample["com"]));
+                let jcom = center_of_mass_jacobian(&model, &mut data, &q);
+                assert_close(
+                    &tag("com_jacobian"),
+                    &row_major(&jcom),
+                    &numbers(&sample["com_jacobian"]),
+                );
             }
             checked += 1;
         }

@@ -18,7 +18,8 @@
 //!   allocation), [`frame_jdot_v`].
 //! - dynamics: [`crba`], [`rnea`], [`nonlinear_effects`], [`gravity_torques`], [`forward_dynamics`].
 //! - configuration: [`integrate`], [`integrate_into`], [`difference`], [`normalize_configuration`].
-//! - com: [`center_of_mass`], [`com_from_placements`], [`center_of_mass_velocity`].
+//! - com: [`center_of_mass`], [`com_from_placements`], [`center_of_mass_velocity`],
+//!   [`center_of_mass_jacobian`], [`center_of_mass_jacobian_into`].
 //! - description: [`RobotDescription::load`] (robots/<name>/robot.toml), `load_with_base`,
 //!   `nominal_q`, `sim_steps_per_control`, [`TerminationThresholds::violation`].
 //! - perturbation: [`ContactPerturbation`] (`new(desc, PerturbationOptions)`, `sample(q, v,
@@ -38,7 +39,10 @@ mod model;
 mod perturbation;
 pub mod urdf;
 
-pub use com::{center_of_mass, center_of_mass_velocity, com_from_placements};
+pub use com::{
+    center_of_mass, center_of_mass_jacobian, center_of_mass_jacobian_into, center_of_mass_velocity,
+    com_from_placements,
+};
 pub use configuration::{difference, integrate, integrate_into, normalize_configuration};
 pub use data::RobotData;
 pub use description::{RobotDescription, TerminationThresholds};
