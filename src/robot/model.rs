@@ -3,7 +3,7 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-use nalgebra::{DVector, Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{DVector, Isometry3, Matrix3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
 use super::data::RobotData;
 use super::error::RobotError;
@@ -550,10 +550,14 @@ impl RobotModel {
     /// Motion of a body's joint at joint position `qj` (rotation or translation along the axis).
     pub(crate) fn joint_motion(joint: &BodyJoint, qj: f64) -> Isometry3<f64> {
         match joint.kind {
-            JointType::Revolute => Isometry3::from_parts(
-                Translation3::identity(),
-                UnitQuaternion::from_scaled_axis(joint.axis * qj),
-            ),
+            JointType::Revolute => {
+                // The axis is unit length (normalised when parsed), so this is a unit quaternion.
+                let (sin, cos) = (0.5 * qj).sin_cos();
+                Isometry3::from_parts(
+                    Translation3::identity(),
+                    UnitQuaternion::new_unchecked(Quaternion::from_parts(cos, joint.axis * sin)),
+                )
+            }
             JointType::Prismatic => Isometry3::from_parts(
                 Translation3::from(joint.axis * qj),
                 UnitQuaternion::identity(),
