@@ -144,6 +144,13 @@ fn bad_robot_toml_is_rejected_with_file_and_key() {
         "{msg}"
     );
 
+    let dir = edited_go2(|t| t.replace("radius = 0.022", "radius = 0.03"));
+    let msg = load_err(dir.path()).to_string();
+    assert!(
+        msg.contains("feet.radius") && msg.contains("0.022"),
+        "{msg}"
+    );
+
     let dir = edited_go2(|t| t.replace("control_dt = 0.001", "control_dt = 0.0015"));
     let msg = load_err(dir.path()).to_string();
     assert!(msg.contains("timing.control_dt"), "{msg}");

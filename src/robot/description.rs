@@ -7,7 +7,7 @@ use nalgebra::{DVector, Quaternion, UnitQuaternion};
 use serde::Deserialize;
 
 use super::error::RobotError;
-use super::model::{BaseKind, FrameId, RobotModel};
+use super::model::{BaseKind, CollisionGeometry, FrameId, RobotModel};
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -233,6 +233,24 @@ impl RobotDescription {
             ));
         }
         positive(&bad, "feet.radius", raw.feet.radius)?;
+        // The sphere the simulator collides with must be the one the rest of gaitlab assumes.
+        for (name, &id) in raw.feet.frames.iter().zip(&foot_frames) {
+            let frame = model.frame(id);
+            for shape in model.links()[frame.body]
+                .collisions
+                .iter()
+                .filter(|c| &c.link == name)
+            {
+                if let CollisionGeometry::Sphere { radius } = shape.geometry {
+                    if (radius - raw.feet.radius).abs() > 1e-12 {
+                        return Err(bad(
+                            "feet.radius",
+                            format!("the URDF foot sphere of '{name}' has radius {radius}, robot.toml says {}", raw.feet.radius),
+                        ));
+                    }
+                }
+            }
+        }
         for (key, values) in [
             ("nominal.joints", &raw.nominal.joints),
             ("gains.kp", &raw.gains.kp),
