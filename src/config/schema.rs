@@ -1,0 +1,789 @@
+//! The experiment schema: one serde struct per TOML section, every default documented.
+//!
+//! To add a key: add the field with `#[serde(default = ...)]` and a doc comment stating the
+//! default, add its range check to the section's `Validate` impl, and document it in
+//! `docs/config.md`. Unknown keys are rejected (`deny_unknown_fields`) so typos never pass.
+
+use std::collections::BTreeMap;
+use std::fmt;
+
+use serde::de::{self, MapAccess, SeqAccess, Visitor};
+use serde::{Deserialize, Deserializer, Serialize};
+
+/// A whole experiment after `extends` and `--set` have been applied.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    /// `[experiment]`: name and seeds (required).
+    pub experiment: ExperimentSection,
+    /// `[robot]`: which robot description to load.
+    #[serde(default)]
+    pub robot: RobotSection,
+    /// `[expert]`: the MPC expert that generates demonstrations.
+    #[serde(default)]
+    pub expert: ExpertSection,
+    /// `[rollout]`: the distribution of expert rollouts collected into the dataset.
+    #[serde(default)]
+    pub rollout: RolloutSection,
+    /// `[goals]`: named policies, each a goal representation (default: none).
+    #[serde(default)]
+    pub goals: BTreeMap<String, GoalSpec>,
+    /// `[network]`: the policy network.
+    #[serde(default)]
+    pub network: NetworkSection,
+    /// `[train]`: the behaviour-cloning optimiser.
+    #[serde(default)]
+    pub train: TrainSection,
+    /// `[[eval]]`: named evaluation grids (default: none).
+    #[serde(default)]
+    pub eval: Vec<EvalGrid>,
+    /// `[plot]`: figure output.
+    #[serde(default)]
+    pub plot: PlotSection,
+}
+
+/// `[experiment]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExperimentSection {
+    /// Name of the experiment; names the folder `results/<name>/` (required).
+    pub name: String,
+    /// Free-text description shown by `show` (default: empty).
+    #[serde(default)]
+    pub description: String,
+    /// Training seeds: one policy is trained per goal x seed (default `[0]`).
+    #[serde(default = "default_seeds")]
+    pub seeds: Vec<u64>,
+}
+
+fn default_seeds() -> Vec<u64> {
+    vec![0]
+}
+
+/// `[robot]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSection {
+    /// Robot name (default `"go2"`).
+    #[serde(default = "default_robot_name")]
+    pub name: String,
+    /// Folder holding `robot.toml` and the URDF (default `"robots/<name>"`).
+    #[serde(default)]
+    pub dir: Option<String>,
+}
+
+fn default_robot_name() -> String {
+    "go2".into()
+}
+
+impl Default for RobotSection {
+    fn default() -> Self {
+        Self {
+            name: default_robot_name(),
+            dir: None,
+        }
+    }
+}
+
+impl RobotSection {
+    /// The robot folder: `dir` when given, else `robots/<name>`.
+    pub fn resolved_dir(&self) -> String {
+        self.dir
+            .clone()
+            .unwrap_or_else(|| format!("robots/{}", self.name))
+    }
+}
+
+/// Which expert controller generates the demonstrations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ExpertKind {
+    /// Contact-explicit single-rigid-body convex MPC (quadruped).
+    QuadrupedMpc,
+    /// DCM step location and timing adaptation (biped).
+    BipedDcm,
+}
+
+/// `[expert]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExpertSection {
+    /// Expert kind (default `"quadruped_mpc"`).
+    #[serde(default = "default_expert_kind")]
+    pub kind: ExpertKind,
+    /// MPC horizon in knots (default 10).
+    #[serde(default = "default_horizon_knots")]
+    pub horizon_knots: u32,
+    /// Time between MPC knots in seconds (default 0.05).
+    #[serde(default = "default_knot_dt")]
+    pub knot_dt: f64,
+    /// MPC re-planning rate in Hz (default 20).
+    #[serde(default = "default_replan_hz")]
+    pub replan_hz: f64,
+    /// Friction coefficient used in the friction cones (default 0.6).
+    #[serde(default = "default_mu")]
+    pub mu: f64,
+    /// Swing-foot apex height in metres (default 0.08).
+    #[serde(default = "default_swing_height")]
+    pub swing_height: f64,
+    /// `[expert.weights]`: MPC cost weights.
+    #[serde(default)]
+    pub weights: ExpertWeights,
+}
+
+fn default_expert_kind() -> ExpertKind {
+    ExpertKind::QuadrupedMpc
+}
+fn default_horizon_knots() -> u32 {
+    10
+}
+fn default_knot_dt() -> f64 {
+    0.05
+}
+fn default_replan_hz() -> f64 {
+    20.0
+}
+fn default_mu() -> f64 {
+    0.6
+}
+fn default_swing_height() -> f64 {
+    0.08
+}
+
+impl Default for ExpertSection {
+    fn default() -> Self {
+        Self {
+            kind: default_expert_kind(),
+            horizon_knots: default_horizon_knots(),
+            knot_dt: default_knot_dt(),
+            replan_hz: default_replan_hz(),
+            mu: default_mu(),
+            swing_height: default_swing_height(),
+            weights: ExpertWeights::default(),
+        }
+    }
+}
+
+/// `[expert.weights]`: per-axis state tracking weights and the force regulariser.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExpertWeights {
+    /// Base orientation (roll, pitch, yaw) weights (default `[25, 25, 10]`).
+    #[serde(default = "default_w_ori")]
+    pub orientation: [f64; 3],
+    /// Base position (x, y, z) weights (default `[0, 0, 50]`).
+    #[serde(default = "default_w_pos")]
+    pub position: [f64; 3],
+    /// Base angular velocity weights (default `[1, 1, 1]`).
+    #[serde(default = "default_w_ones")]
+    pub angular_velocity: [f64; 3],
+    /// Base linear velocity weights (default `[5, 5, 1]`).
+    #[serde(default = "default_w_linvel")]
+    pub linear_velocity: [f64; 3],
+    /// Ground-force regularisation weight (default 1e-5).
+    #[serde(default = "default_w_force")]
+    pub force: f64,
+}
+
+fn default_w_ori() -> [f64; 3] {
+    [25.0, 25.0, 10.0]
+}
+fn default_w_pos() -> [f64; 3] {
+    [0.0, 0.0, 50.0]
+}
+fn default_w_ones() -> [f64; 3] {
+    [1.0, 1.0, 1.0]
+}
+fn default_w_linvel() -> [f64; 3] {
+    [5.0, 5.0, 1.0]
+}
+fn default_w_force() -> f64 {
+    1e-5
+}
+
+impl Default for ExpertWeights {
+    fn default() -> Self {
+        Self {
+            orientation: default_w_ori(),
+            position: default_w_pos(),
+            angular_velocity: default_w_ones(),
+            linear_velocity: default_w_linvel(),
+            force: default_w_force(),
+        }
+    }
+}
+
+/// `[rollout]`: what the expert is asked to do while the dataset is collected.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RolloutSection {
+    /// Number of nominal rollouts (default 100).
+    #[serde(default = "default_n_rollouts")]
+    pub n_rollouts: u32,
+    /// Sampled (vx, vy, duration, gait) segments per rollout (default 1; the paper's biped uses 5).
+    #[serde(default = "default_segments")]
+    pub segments_per_rollout: u32,
+    /// Forward velocity range `[lo, hi]` in m/s, sampled uniformly (default `[-0.1, 0.5]`).
+    #[serde(default = "default_vx")]
+    pub vx: [f64; 2],
+    /// Lateral velocity range `[lo, hi]` in m/s (default `[-0.3, 0.3]`).
+    #[serde(default = "default_vy")]
+    pub vy: [f64; 2],
+    /// Segment duration range `[lo, hi]` in s (default `[1, 3]`).
+    #[serde(default = "default_duration")]
+    pub duration: [f64; 2],
+    /// Gait name -> sampling weight (default `{ trot = 1.0, jump = 1.0 }`).
+    #[serde(default = "default_gaits")]
+    pub gaits: BTreeMap<String, f64>,
+    /// Contact-consistent perturbed states sampled from each nominal state (default 1).
+    #[serde(default = "default_perturbations")]
+    pub perturbations_per_state: u32,
+    /// Seconds between perturbed states along a nominal rollout (default 0.5).
+    #[serde(default = "default_perturb_every")]
+    pub perturb_every_s: f64,
+    /// `[rollout.sigma]`: standard deviations of the unconstrained perturbation.
+    #[serde(default)]
+    pub sigma: PerturbationSigma,
+    /// `[rollout.pushes]`: random pushes during collection (default: none).
+    #[serde(default)]
+    pub pushes: Pushes,
+    /// Record one dataset sample every N control ticks (default 1).
+    #[serde(default = "default_sample_every")]
+    pub sample_every_ticks: u32,
+}
+
+fn default_n_rollouts() -> u32 {
+    100
+}
+fn default_segments() -> u32 {
+    1
+}
+fn default_vx() -> [f64; 2] {
+    [-0.1, 0.5]
+}
+fn default_vy() -> [f64; 2] {
+    [-0.3, 0.3]
+}
+fn default_duration() -> [f64; 2] {
+    [1.0, 3.0]
+}
+fn default_gaits() -> BTreeMap<String, f64> {
+    BTreeMap::from([("trot".to_string(), 1.0), ("jump".to_string(), 1.0)])
+}
+fn default_perturbations() -> u32 {
+    1
+}
+fn default_perturb_every() -> f64 {
+    0.5
+}
+fn default_sample_every() -> u32 {
+    1
+}
+
+impl Default for RolloutSection {
+    fn default() -> Self {
+        Self {
+            n_rollouts: default_n_rollouts(),
+            segments_per_rollout: default_segments(),
+            vx: default_vx(),
+            vy: default_vy(),
+            duration: default_duration(),
+            gaits: default_gaits(),
+            perturbations_per_state: default_perturbations(),
+            perturb_every_s: default_perturb_every(),
+            sigma: PerturbationSigma::default(),
+            pushes: Pushes::default(),
+            sample_every_ticks: default_sample_every(),
+        }
+    }
+}
+
+/// `[rollout.sigma]`: per-component standard deviation of δq, δv before the null-space projection.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PerturbationSigma {
+    /// Base position, m (default 0.02).
+    #[serde(default = "default_sigma_pos")]
+    pub base_pos: f64,
+    /// Base orientation, rad (default 0.05).
+    #[serde(default = "default_sigma_ori")]
+    pub base_ori: f64,
+    /// Joint positions, rad (default 0.05).
+    #[serde(default = "default_sigma_ori")]
+    pub joint_pos: f64,
+    /// Base linear velocity, m/s (default 0.1).
+    #[serde(default = "default_sigma_vel")]
+    pub base_lin_vel: f64,
+    /// Base angular velocity, rad/s (default 0.1).
+    #[serde(default = "default_sigma_vel")]
+    pub base_ang_vel: f64,
+    /// Joint velocities, rad/s (default 0.2).
+    #[serde(default = "default_sigma_qd")]
+    pub joint_vel: f64,
+}
+
+fn default_sigma_pos() -> f64 {
+    0.02
+}
+fn default_sigma_ori() -> f64 {
+    0.05
+}
+fn default_sigma_vel() -> f64 {
+    0.1
+}
+fn default_sigma_qd() -> f64 {
+    0.2
+}
+
+impl Default for PerturbationSigma {
+    fn default() -> Self {
+        Self {
+            base_pos: default_sigma_pos(),
+            base_ori: default_sigma_ori(),
+            joint_pos: default_sigma_ori(),
+            base_lin_vel: default_sigma_vel(),
+            base_ang_vel: default_sigma_vel(),
+            joint_vel: default_sigma_qd(),
+        }
+    }
+}
+
+/// Random pushes on the base (`[rollout.pushes]`, `[eval.pushes]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Pushes {
+    /// Probability of a push per second of simulated time, in [0, 1] (default 0).
+    #[serde(default)]
+    pub probability: f64,
+    /// Push force magnitude in N (default 0).
+    #[serde(default)]
+    pub force_n: f64,
+    /// Push duration in s (default 0.1).
+    #[serde(default = "default_push_duration")]
+    pub duration_s: f64,
+}
+
+fn default_push_duration() -> f64 {
+    0.1
+}
+
+impl Default for Pushes {
+    fn default() -> Self {
+        Self {
+            probability: 0.0,
+            force_n: 0.0,
+            duration_s: default_push_duration(),
+        }
+    }
+}
+
+/// One goal feature block; a policy's goal is a list of them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GoalBlock {
+    /// Next contact modes, base-frame foot targets and time to switch.
+    Contact,
+    /// Commanded base velocity.
+    Velocity,
+    /// One-hot gait identity.
+    Gait,
+    /// Gait phase.
+    Phase,
+}
+
+/// The paper's four goal representations, usable as `name = "preset"`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GoalPreset {
+    /// `contact`.
+    Con,
+    /// `velocity + gait`.
+    VelGait,
+    /// `velocity + gait + contact`.
+    VelGaitCon,
+    /// `contact + gait`.
+    ConGait,
+}
+
+impl GoalPreset {
+    /// All preset names, as accepted in TOML.
+    pub const NAMES: &'static [&'static str] = &["con", "vel_gait", "vel_gait_con", "con_gait"];
+
+    /// The blocks this preset stands for.
+    pub fn blocks(self) -> Vec<GoalBlock> {
+        use GoalBlock::*;
+        match self {
+            GoalPreset::Con => vec![Contact],
+            GoalPreset::VelGait => vec![Velocity, Gait],
+            GoalPreset::VelGaitCon => vec![Velocity, Gait, Contact],
+            GoalPreset::ConGait => vec![Contact, Gait],
+        }
+    }
+
+    fn from_name(name: &str) -> Option<Self> {
+        Some(match name {
+            "con" => GoalPreset::Con,
+            "vel_gait" => GoalPreset::VelGait,
+            "vel_gait_con" => GoalPreset::VelGaitCon,
+            "con_gait" => GoalPreset::ConGait,
+            _ => return None,
+        })
+    }
+}
+
+/// A policy's goal representation: `{ blocks = [...], contact_horizon = K }`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GoalSpec {
+    /// Feature blocks, concatenated in this order (required).
+    pub blocks: Vec<GoalBlock>,
+    /// Number of upcoming contact switches in the `contact` block (default 1).
+    pub contact_horizon: u32,
+}
+
+fn default_contact_horizon() -> u32 {
+    1
+}
+
+/// The explicit-table form of a goal, decoded by the derive (keeps `deny_unknown_fields`).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GoalTable {
+    blocks: Vec<GoalBlock>,
+    #[serde(default = "default_contact_horizon")]
+    contact_horizon: u32,
+}
+
+impl<'de> Deserialize<'de> for GoalSpec {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = GoalSpec;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                write!(
+                    f,
+                    "a preset name ({}) or a table {{ blocks = [...] }}",
+                    GoalPreset::NAMES.join(", ")
+                )
+            }
+            fn visit_str<E: de::Error>(self, s: &str) -> Result<GoalSpec, E> {
+                let preset = GoalPreset::from_name(s)
+                    .ok_or_else(|| E::unknown_variant(s, GoalPreset::NAMES))?;
+                Ok(GoalSpec {
+                    blocks: preset.blocks(),
+                    contact_horizon: default_contact_horizon(),
+                })
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<GoalSpec, A::Error> {
+                let t = GoalTable::deserialize(de::value::MapAccessDeserializer::new(map))?;
+                Ok(GoalSpec {
+                    blocks: t.blocks,
+                    contact_horizon: t.contact_horizon,
+                })
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// Policy output.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ActionKind {
+    /// Joint torques.
+    Torque,
+    /// PD position targets.
+    Pd,
+}
+
+/// Hidden-layer nonlinearity.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Activation {
+    /// max(0, x).
+    Relu,
+    /// tanh(x).
+    Tanh,
+    /// Exponential linear unit.
+    Elu,
+}
+
+/// `[network]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NetworkSection {
+    /// Hidden layer widths (default `[256, 256, 256]`).
+    #[serde(default = "default_hidden")]
+    pub hidden: Vec<u32>,
+    /// Activation (default `"relu"`).
+    #[serde(default = "default_activation")]
+    pub activation: Activation,
+    /// What the policy outputs (default `"torque"`).
+    #[serde(default = "default_action")]
+    pub action: ActionKind,
+}
+
+fn default_hidden() -> Vec<u32> {
+    vec![256, 256, 256]
+}
+fn default_activation() -> Activation {
+    Activation::Relu
+}
+fn default_action() -> ActionKind {
+    ActionKind::Torque
+}
+
+impl Default for NetworkSection {
+    fn default() -> Self {
+        Self {
+            hidden: default_hidden(),
+            activation: default_activation(),
+            action: default_action(),
+        }
+    }
+}
+
+/// Regression loss.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Loss {
+    /// Mean absolute error (the paper's choice).
+    L1,
+    /// Mean squared error.
+    Mse,
+    /// Huber loss with delta 1.
+    SmoothL1,
+}
+
+/// `[train]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainSection {
+    /// Loss (default `"l1"`).
+    #[serde(default = "default_loss")]
+    pub loss: Loss,
+    /// Adam learning rate (default 1e-3).
+    #[serde(default = "default_lr")]
+    pub lr: f64,
+    /// Mini-batch size (default 256).
+    #[serde(default = "default_batch")]
+    pub batch_size: u32,
+    /// Epochs (default 100).
+    #[serde(default = "default_epochs")]
+    pub epochs: u32,
+    /// L2 weight decay (default 0).
+    #[serde(default)]
+    pub weight_decay: f64,
+    /// Fraction of rollouts held out for validation, in [0, 1) (default 0.2).
+    #[serde(default = "default_val_fraction")]
+    pub val_fraction: f64,
+    /// Stop after this many epochs without validation improvement (default: never).
+    #[serde(default)]
+    pub early_stopping_patience: Option<u32>,
+}
+
+fn default_loss() -> Loss {
+    Loss::L1
+}
+fn default_lr() -> f64 {
+    1e-3
+}
+fn default_batch() -> u32 {
+    256
+}
+fn default_epochs() -> u32 {
+    100
+}
+fn default_val_fraction() -> f64 {
+    0.2
+}
+
+impl Default for TrainSection {
+    fn default() -> Self {
+        Self {
+            loss: default_loss(),
+            lr: default_lr(),
+            batch_size: default_batch(),
+            epochs: default_epochs(),
+            weight_decay: 0.0,
+            val_fraction: default_val_fraction(),
+            early_stopping_patience: None,
+        }
+    }
+}
+
+/// One axis of an evaluation grid: `{ from, to, step }` or an explicit list.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum Sweep {
+    /// `from`, `from + step`, ... up to and including `to` (within step/1000).
+    Range {
+        /// First value.
+        from: f64,
+        /// Last value (inclusive).
+        to: f64,
+        /// Spacing, > 0.
+        step: f64,
+    },
+    /// Explicit values.
+    List(Vec<f64>),
+}
+
+impl Sweep {
+    /// The grid values along this axis.
+    pub fn values(&self) -> Vec<f64> {
+        match self {
+            Sweep::List(v) => v.clone(),
+            Sweep::Range { from, to, step } => {
+                if !(*step > 0.0) || to < from {
+                    return Vec::new();
+                }
+                let n = ((to - from) / step + 1e-3).floor() as usize;
+                (0..=n).map(|i| from + i as f64 * step).collect()
+            }
+        }
+    }
+}
+
+impl Default for Sweep {
+    fn default() -> Self {
+        Sweep::List(vec![0.0])
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SweepRange {
+    from: f64,
+    to: f64,
+    step: f64,
+}
+
+impl<'de> Deserialize<'de> for Sweep {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = Sweep;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a list of numbers or a table { from, to, step }")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<Sweep, A::Error> {
+                Ok(Sweep::List(Vec::<f64>::deserialize(
+                    de::value::SeqAccessDeserializer::new(seq),
+                )?))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Sweep, A::Error> {
+                let r = SweepRange::deserialize(de::value::MapAccessDeserializer::new(map))?;
+                Ok(Sweep::Range {
+                    from: r.from,
+                    to: r.to,
+                    step: r.step,
+                })
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<Sweep, E> {
+                Ok(Sweep::List(vec![v]))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Sweep, E> {
+                Ok(Sweep::List(vec![v as f64]))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Sweep, E> {
+                Ok(Sweep::List(vec![v as f64]))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// `[eval.switching]`: gait switches at random times during an episode.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Switching {
+    /// Gait switches per episode (required).
+    pub times_per_episode: u32,
+    /// Seed of the switch-time sampler (default 0).
+    #[serde(default)]
+    pub seed: u64,
+}
+
+/// One `[[eval]]` grid: gaits x vx x vy, `episodes_per_cell` closed-loop episodes each.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EvalGrid {
+    /// Grid name, unique within the experiment (required).
+    pub name: String,
+    /// Gaits to evaluate (default `["trot", "jump"]`).
+    #[serde(default = "default_eval_gaits")]
+    pub gaits: Vec<String>,
+    /// Forward velocity axis (default `[0.0]`).
+    #[serde(default)]
+    pub vx: Sweep,
+    /// Lateral velocity axis (default `[0.0]`).
+    #[serde(default)]
+    pub vy: Sweep,
+    /// Episode length in s (default 10).
+    #[serde(default = "default_eval_duration")]
+    pub duration_s: f64,
+    /// Gait switching during episodes (default: none).
+    #[serde(default)]
+    pub switching: Option<Switching>,
+    /// Random pushes during episodes (default: none).
+    #[serde(default)]
+    pub pushes: Option<Pushes>,
+    /// Episodes per grid cell (default 1).
+    #[serde(default = "default_episodes_per_cell")]
+    pub episodes_per_cell: u32,
+}
+
+fn default_eval_gaits() -> Vec<String> {
+    vec!["trot".into(), "jump".into()]
+}
+fn default_eval_duration() -> f64 {
+    10.0
+}
+fn default_episodes_per_cell() -> u32 {
+    1
+}
+
+/// Figure file format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlotFormat {
+    /// Raster.
+    Png,
+    /// Vector.
+    Svg,
+}
+
+/// `[plot]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlotSection {
+    /// Output formats (default `["png", "svg"]`).
+    #[serde(default = "default_formats")]
+    pub formats: Vec<PlotFormat>,
+    /// Raster resolution in dots per inch (default 100).
+    #[serde(default = "default_dpi")]
+    pub dpi: u32,
+    /// Figure size `[width, height]` in pixels (default `[1200, 800]`).
+    #[serde(default = "default_size")]
+    pub size: [u32; 2],
+}
+
+fn default_formats() -> Vec<PlotFormat> {
+    vec![PlotFormat::Png, PlotFormat::Svg]
+}
+fn default_dpi() -> u32 {
+    100
+}
+fn default_size() -> [u32; 2] {
+    [1200, 800]
+}
+
+impl Default for PlotSection {
+    fn default() -> Self {
+        Self {
+            formats: default_formats(),
+            dpi: default_dpi(),
+            size: default_size(),
+        }
+    }
+}

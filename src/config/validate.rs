@@ -1,0 +1,405 @@
+//! Range and consistency checks that serde's types cannot express (lo <= hi, step > 0, ...).
+//!
+//! Each section implements [`Validate`]; a new key adds its check next to its siblings.
+
+use std::collections::BTreeSet;
+
+use super::schema::*;
+
+/// One failed check: the offending key path (`rollout.vx`, `eval.0.vx.step`) and what was wrong.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Violation {
+    /// Dotted key path; array elements are numbered from 0.
+    pub path: String,
+    /// What was expected.
+    pub expected: String,
+    /// What was found.
+    pub found: String,
+}
+
+/// Collects violations under a key prefix.
+pub struct Checker<'a> {
+    prefix: String,
+    out: &'a mut Vec<Violation>,
+}
+
+impl<'a> Checker<'a> {
+    /// A checker writing into `out` with no prefix.
+    pub fn new(out: &'a mut Vec<Violation>) -> Self {
+        Self {
+            prefix: String::new(),
+            out,
+        }
+    }
+
+    /// A checker for the sub-tree `key`.
+    pub fn at(&mut self, key: &str) -> Checker<'_> {
+        let prefix = if self.prefix.is_empty() {
+            key.to_string()
+        } else {
+            format!("{}.{key}", self.prefix)
+        };
+        Checker {
+            prefix,
+            out: &mut *self.out,
+        }
+    }
+
+    fn path(&self, key: &str) -> String {
+        if key.is_empty() {
+            self.prefix.clone()
+        } else if self.prefix.is_empty() {
+            key.to_string()
+        } else {
+            format!("{}.{key}", self.prefix)
+        }
+    }
+
+    /// Records a violation at `key` unless `ok`.
+    pub fn check(
+        &mut self,
+        ok: bool,
+        key: &str,
+        expected: impl Into<String>,
+        found: impl std::fmt::Display,
+    ) {
+        if !ok {
+            let path = self.path(key);
+            self.out.push(Violation {
+                path,
+                expected: expected.into(),
+                found: found.to_string(),
+            });
+        }
+    }
+
+    /// `value > 0` (and finite).
+    pub fn positive(&mut self, key: &str, value: f64) {
+        self.check(value.is_finite() && value > 0.0, key, "a number > 0", value);
+    }
+
+    /// `value >= 0` (and finite).
+    pub fn non_negative(&mut self, key: &str, value: f64) {
+        self.check(
+            value.is_finite() && value >= 0.0,
+            key,
+            "a number >= 0",
+            value,
+        );
+    }
+
+    /// `value` in `[0, 1]`.
+    pub fn probability(&mut self, key: &str, value: f64) {
+        self.check(
+            (0.0..=1.0).contains(&value),
+            key,
+            "a probability in [0, 1]",
+            value,
+        );
+    }
+
+    /// `lo <= hi`, both finite.
+    pub fn range(&mut self, key: &str, r: [f64; 2]) {
+        self.check(
+            r[0].is_finite() && r[1].is_finite() && r[0] <= r[1],
+            key,
+            "a range [lo, hi] with lo <= hi",
+            format!("[{}, {}]", r[0], r[1]),
+        );
+    }
+}
+
+/// A section that can check its own values.
+pub trait Validate {
+    /// Appends every violation found to the checker.
+    fn validate(&self, c: &mut Checker<'_>);
+}
+
+impl Validate for Config {
+    fn validate(&self, c: &mut Checker<'_>) {
+        self.experiment.validate(&mut c.at("experiment"));
+        self.robot.validate(&mut c.at("robot"));
+        self.expert.validate(&mut c.at("expert"));
+        self.rollout.validate(&mut c.at("rollout"));
+        {
+            let mut g = c.at("goals");
+            for (name, spec) in &self.goals {
+                spec.validate(&mut g.at(name));
+            }
+        }
+        self.network.validate(&mut c.at("network"));
+        self.train.validate(&mut c.at("train"));
+        let mut names = BTreeSet::new();
+        let mut e = c.at("eval");
+        for (i, grid) in self.eval.iter().enumerate() {
+            let mut gc = e.at(&i.to_string());
+            gc.check(
+                names.insert(grid.name.clone()),
+                "name",
+                "a grid name unique in the experiment",
+                format!("a second grid named `{}`", grid.name),
+            );
+            grid.validate(&mut gc);
+        }
+        self.plot.validate(&mut c.at("plot"));
+    }
+}
+
+fn is_identifier(s: &str) -> bool {
+    !s.is_empty()
+        && s.chars()
+            .all(|ch| ch.is_ascii_alphanumeric() || ch == '_' || ch == '-')
+}
+
+impl Validate for ExperimentSection {
+    fn validate(&self, c: &mut Checker<'_>) {
+        c.check(
+            is_identifier(&self.name),
+            "name",
+            "a non-empty name of letters, digits, `_` or `-`",
+            format!("{:?}", self.name),
+        );
+        c.check(!self.seeds.is_empty(), "seeds", "at least one seed", "[]");
+        let unique: BTreeSet<_> = self.seeds.iter().collect();
+        c.check(
+            unique.len() == self.seeds.len(),
+            "seeds",
+            "distinct seeds",
+            format!("{:?}", self.seeds),
+        );
+    }
+}
+
+impl Validate for RobotSection {
+    fn validate(&self, c: &mut Checker<'_>) {
+        c.check(
+            is_identifier(&self.name),
+            "name",
+            "a robot name of letters, digits, `_` or `-`",
+            format!("{:?}", self.name),
+        );
+    }
+}
+
+impl Validate for ExpertSection {
+    fn validate(&self, c: &mut Checker<'_>) {
+        c.check(
+            self.horizon_knots >= 1,
+            "horizon_knots",
+            "at least 1 knot",
+            self.horizon_knots,
+        );
+        c.positive("knot_dt", self.knot_dt);
+        c.positive("replan_hz", self.replan_hz);
+        c.positive("mu", self.mu);
+        c.non_negative("swing_height", self.swing_height);
+        let mut w = c.at("weights");
+        for (key, v) in [
+            ("orientation", self.weights.orientation),
+            ("position", self.weights.position),
+            ("angular_velocity", self.weights.angular_velocity),
+            ("linear_velocity", self.weights.linear_velocity),
+        ] {
+            w.check(
+                v.iter().all(|x| x.is_finite() && *x >= 0.0),
+                key,
+                "weights >= 0",
+                format!("{v:?}"),
+            );
+        }
+        w.non_negative("force", self.weights.force);
+    }
+}
+
+impl Validate for RolloutSection {
+    fn validate(&self, c: &mut Checker<'_>) {
+        c.check(
+            self.n_rollouts >= 1,
+            "n_rollouts",
+            "at least 1 rollout",
+            self.n_rollouts,
+        );
+        c.check(
+            self.segments_per_rollout >= 1,
+            "segments_per_rollout",
+            "at least 1 segment",
+            self.segments_per_rollout,
+        );
+        c.range("vx", self.vx);
+        c.range("vy", self.vy);
+        c.range("duration", self.duration);
+        c.check(
+            self.duration[0] > 0.0,
+            "duration",
+            "durations > 0 s",
+            self.duration[0],
+        );
+        c.check(!self.gaits.is_empty(), "gaits", "at least one gait", "{}");
+        {
+            let mut g = c.at("gaits");
+            for (name, w) in &self.gaits {
+                g.non_negative(name, *w);
+            }
+        }
+        c.check(
+            self.gaits.values().any(|w| *w > 0.0) || self.gaits.is_empty(),
+            "gaits",
+            "at least one weight > 0",
+            "all weights 0",
+        );
+        c.positive("perturb_every_s", self.perturb_every_s);
+        c.check(
+            self.sample_every_ticks >= 1,
+            "sample_every_ticks",
+            "at least 1",
+            self.sample_every_ticks,
+        );
+        let s = &self.sigma;
+        let mut sc = c.at("sigma");
+        for (k, v) in [
+            ("base_pos", s.base_pos),
+            ("base_ori", s.base_ori),
+            ("joint_pos", s.joint_pos),
+            ("base_lin_vel", s.base_lin_vel),
+            ("base_ang_vel", s.base_ang_vel),
+            ("joint_vel", s.joint_vel),
+        ] {
+            sc.non_negative(k, v);
+        }
+        self.pushes.validate(&mut c.at("pushes"));
+    }
+}
+
+impl Validate for Pushes {
+    fn validate(&self, c: &mut Checker<'_>) {
+        c.probability("probability", self.probability);
+        c.non_negative("force_n", self.force_n);
+        c.positive("duration_s", self.duration_s);
+    }
+}
+
+impl Validate for GoalSpec {
+    fn validate(&self, c: &mut Checker<'_>) {
+        c.check(
+            !self.blocks.is_empty(),
+            "blocks",
+            "at least one goal block",
+            "[]",
+        );
+        let unique: BTreeSet<_> = self.blocks.iter().collect();
+        c.check(
+            unique.len() == self.blocks.len(),
+            "blocks",
+            "each block at most once",
+            format!("{:?}", self.blocks),
+        );
+        c.check(
+            self.contact_horizon >= 1,
+            "contact_horizon",
+            "at least 1 switch",
+            self.contact_horizon,
+        );
+    }
+}
+
+impl Validate for NetworkSection {
+    fn validate(&self, c: &mut Checker<'_>) {
+        c.check(
+            !self.hidden.is_empty(),
+            "hidden",
+            "at least one hidden layer",
+            "[]",
+        );
+        c.check(
+            self.hidden.iter().all(|w| *w > 0),
+            "hidden",
+            "layer widths > 0",
+            format!("{:?}", self.hidden),
+        );
+    }
+}
+
+impl Validate for TrainSection {
+    fn validate(&self, c: &mut Checker<'_>) {
+        c.positive("lr", self.lr);
+        c.check(
+            self.batch_size >= 1,
+            "batch_size",
+            "at least 1",
+            self.batch_size,
+        );
+        c.check(self.epochs >= 1, "epochs", "at least 1 epoch", self.epochs);
+        c.non_negative("weight_decay", self.weight_decay);
+        c.check(
+            (0.0..1.0).contains(&self.val_fraction),
+            "val_fraction",
+            "a fraction in [0, 1)",
+            self.val_fraction,
+        );
+        if let Some(p) = self.early_stopping_patience {
+            c.check(p >= 1, "early_stopping_patience", "at least 1 epoch", p);
+        }
+    }
+}
+
+impl Validate for Sweep {
+    fn validate(&self, c: &mut Checker<'_>) {
+        match self {
+            Sweep::List(v) => {
+                c.check(!v.is_empty(), "", "at least one value", "[]");
+                c.check(
+                    v.iter().all(|x| x.is_finite()),
+                    "",
+                    "finite values",
+                    format!("{v:?}"),
+                );
+            }
+            Sweep::Range { from, to, step } => {
+                c.positive("step", *step);
+                c.check(from <= to, "to", format!("a value >= from ({from})"), to);
+            }
+        }
+    }
+}
+
+impl Validate for EvalGrid {
+    fn validate(&self, c: &mut Checker<'_>) {
+        c.check(
+            is_identifier(&self.name),
+            "name",
+            "a grid name of letters, digits, `_` or `-`",
+            format!("{:?}", self.name),
+        );
+        c.check(!self.gaits.is_empty(), "gaits", "at least one gait", "[]");
+        self.vx.validate(&mut c.at("vx"));
+        self.vy.validate(&mut c.at("vy"));
+        c.positive("duration_s", self.duration_s);
+        c.check(
+            self.episodes_per_cell >= 1,
+            "episodes_per_cell",
+            "at least 1",
+            self.episodes_per_cell,
+        );
+        if let Some(p) = &self.pushes {
+            p.validate(&mut c.at("pushes"));
+        }
+    }
+}
+
+impl Validate for PlotSection {
+    fn validate(&self, c: &mut Checker<'_>) {
+        c.check(
+            !self.formats.is_empty(),
+            "formats",
+            "at least one format",
+            "[]",
+        );
+        c.check(self.dpi >= 10, "dpi", "at least 10 dpi", self.dpi);
+        c.check(
+            self.size[0] >= 100 && self.size[1] >= 100,
+            "size",
+            "at least [100, 100] pixels",
+            format!("{:?}", self.size),
+        );
+    }
+}
