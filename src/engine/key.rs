@@ -1,0 +1,111 @@
+//! Content-addressed keys: blake3 over a canonical serialisation of the key preimage.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+/// Everything a stage instance's output depends on. Stored in the manifest and the index so
+/// `plan` and `why` can say what changed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct KeyPreimage {
+    /// Stage name.
+    pub stage: String,
+    /// Stage version.
+    pub version: u32,
+    /// The params subset, canonicalised (object keys sorted).
+    pub params: serde_json::Value,
+    /// Module -> code fingerprint.
+    pub code: BTreeMap<String, String>,
+    /// Upstream stage names and keys, in the instance's upstream order.
+    pub upstream: Vec<UpstreamKey>,
+    /// Seed.
+    pub seed: Option<u64>,
+}
+
+/// One upstream dependency in a preimage.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct UpstreamKey {
+    /// Upstream stage name.
+    pub stage: String,
+    /// Upstream key.
+    pub key: String,
+}
+
+impl KeyPreimage {
+    /// The key: the first 128 bits of blake3 over the canonical JSON, as 32 hex digits.
+    pub fn key(&self) -> String {
+        let v = serde_json::to_value(self).unwrap_or(serde_json::Value::Null);
+        let mut text = String::new();
+        write_canonical(&v, &mut text);
+        blake3::hash(text.as_bytes()).to_hex()[..32].to_string()
+    }
+}
+
+/// Returns `v` with every object's keys in sorted order.
+pub fn canonicalize(v: &serde_json::Value) -> serde_json::Value {
+    let mut text = String::new();
+    write_canonical(v, &mut text);
+    serde_json::from_str(&text).unwrap_or(serde_json::Value::Null)
+}
+
+/// Compact JSON with object keys sorted, independent of serde_json's map ordering features.
+pub fn write_canonical(v: &serde_json::Value, out: &mut String) {
+    use serde_json::Value::*;
+    match v {
+        Object(m) => {
+            let mut keys: Vec<&std::string::String> = m.keys().collect();
+            keys.sort();
+            out.push('{');
+            for (i, k) in keys.iter().enumerate() {
+                if i > 0 {
+                    out.push(',');
+                }
+                out.push_str(&serde_json::Value::String((*k).clone()).to_string());
+                out.push(':');
+                write_canonical(&m[*k], out);
+            }
+            out.push('}');
+        }
+        Array(a) => {
+            out.push('[');
+            for (i, x) in a.iter().enumerate() {
+                if i > 0 {
+                    out.push(',');
+                }
+                write_canonical(x, out);
+            }
+            out.push(']');
+        }
+        other => out.push_str(&other.to_string()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn pre(params: serde_json::Value) -> KeyPreimage {
+        KeyPreimage {
+            stage: "train".into(),
+            version: 1,
+            params,
+            code: BTreeMap::new(),
+            upstream: vec![],
+            seed: Some(0),
+        }
+    }
+
+    #[test]
+    fn key_ignores_key_order_but_not_values() {
+        let a = pre(json!({"a": 1, "b": {"c": [1, 2], "d": "x"}}));
+        let b = pre(json!({"b": {"d": "x", "c": [1, 2]}, "a": 1}));
+        let c = pre(json!({"b": {"d": "x", "c": [2, 1]}, "a": 1}));
+        assert_eq!(a.key(), b.key());
+        assert_ne!(a.key(), c.key());
+        let mut d = a.clone();
+        d.seed = Some(1);
+        assert_ne!(a.key(), d.key());
+        assert_eq!(a.key().len(), 32);
+    }
+}
