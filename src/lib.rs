@@ -1,6 +1,7 @@
 //! gaitlab: learn multi-gait legged locomotion policies from MPC experts, declared as TOML
 //! experiments. See `ARCHITECTURE.md` for the map and its invariants.
 
+pub mod cli;
 pub mod config;
 pub mod dataset;
 pub mod engine;

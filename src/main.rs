@@ -1,1 +1,5 @@
-fn main() {}
+//! The `gaitlab` binary: see `gaitlab --help`.
+
+fn main() -> std::process::ExitCode {
+    gaitlab::cli::main()
+}

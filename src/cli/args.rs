@@ -1,0 +1,97 @@
+//! Command-line arguments (clap derive), shared by `gaitlab` and `cargo xtask`.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand};
+
+/// gaitlab: multi-gait locomotion policies by behaviour cloning, declared as TOML experiments.
+#[derive(Debug, Parser)]
+#[command(name = "gaitlab", version, about, long_about = None)]
+pub struct Cli {
+    /// Results folder (cache and human-facing views).
+    #[arg(long, global = true, default_value = "results")]
+    pub results: PathBuf,
+    /// The command.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The `--set` overrides every experiment-reading command accepts.
+#[derive(Debug, Clone, Args)]
+pub struct Overrides {
+    /// Override a configuration value: `--set network.hidden=[512,512]` (TOML value syntax,
+    /// bare words are strings). Repeatable; later wins.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run an experiment: every stage not already cached.
+    Run {
+        /// Experiment file.
+        file: PathBuf,
+        #[command(flatten)]
+        overrides: Overrides,
+        /// Stages run at once (default: number of CPUs).
+        #[arg(long, short = 'j')]
+        jobs: Option<usize>,
+        /// Run only this stage (instance id, stage name or id prefix) and what it needs. Repeatable.
+        #[arg(long, value_name = "STAGE")]
+        only: Vec<String>,
+        /// Recompute this stage even if cached. Repeatable.
+        #[arg(long, value_name = "STAGE")]
+        force: Vec<String>,
+        /// After a failure, keep running stages that do not depend on it.
+        #[arg(long)]
+        keep_going: bool,
+        /// Do not draw progress bars.
+        #[arg(long)]
+        no_progress: bool,
+    },
+    /// Show every stage as `cached` or `runs`, with the reason.
+    Plan {
+        /// Experiment file.
+        file: PathBuf,
+        #[command(flatten)]
+        overrides: Overrides,
+        /// Count this stage as forced. Repeatable.
+        #[arg(long, value_name = "STAGE")]
+        force: Vec<String>,
+    },
+    /// Compare two experiments: configuration values with their file:line, and stage keys.
+    Diff {
+        /// First experiment file.
+        a: PathBuf,
+        /// Second experiment file.
+        b: PathBuf,
+    },
+    /// Explain why a stage's key differs from what this experiment cached last.
+    Why {
+        /// Experiment file.
+        file: PathBuf,
+        /// Stage (instance id, stage name or id prefix).
+        stage: String,
+        #[command(flatten)]
+        overrides: Overrides,
+    },
+    /// Table of finished runs' metrics, with only the parameters that vary.
+    Show {
+        /// Experiment files.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+    },
+    /// Remove cache entries no experiment file still reaches.
+    Gc {
+        /// Folder of experiment files.
+        #[arg(long, default_value = "experiments")]
+        experiments: PathBuf,
+        /// List what would be removed without removing it.
+        #[arg(long)]
+        dry_run: bool,
+    },
+    // Inspection commands (`robot inspect`, `episode`, `dataset inspect`) go here: add a variant
+    // with its arguments and a module `src/cli/<command>.rs` with a `run(args, out)` function,
+    // dispatched in `src/cli/mod.rs::execute`.
+}

@@ -1,0 +1,184 @@
+//! The `gaitlab` command line (`run`, `plan`, `diff`, `why`, `show`, `gc`); `cargo xtask` forwards
+//! to the same entry point.
+
+pub mod args;
+pub mod pipeline;
+
+use std::ffi::OsString;
+use std::io::Write;
+use std::process::ExitCode;
+
+use clap::Parser;
+
+use crate::engine::{self, Experiment, Pipeline, RunOptions, Store};
+
+pub use args::{Cli, Command};
+
+/// Why a command failed.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// Bad arguments, or `--help` / `--version` (clap renders those).
+    #[error("{0}")]
+    Usage(#[from] clap::Error),
+    /// The engine or the configuration.
+    #[error("{0}")]
+    Engine(#[from] engine::EngineError),
+    /// Some stages failed.
+    #[error("{failed} stage(s) failed")]
+    StagesFailed {
+        /// How many.
+        failed: usize,
+    },
+    /// Writing the output.
+    #[error("writing output: {0}")]
+    Output(#[from] std::io::Error),
+}
+
+/// `gaitlab` / `cargo xtask`: runs the command in the process arguments with the registered
+/// pipeline; errors go to stderr with a non-zero exit code.
+pub fn main() -> ExitCode {
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
+        .with_writer(std::io::stderr)
+        .try_init();
+    let args: Vec<OsString> = std::env::args_os().collect();
+    let stdout = std::io::stdout();
+    let result = execute(args, &pipeline::pipeline(), &mut stdout.lock());
+    report(result)
+}
+
+/// Prints an error the way `main` does and returns the exit code.
+pub fn report(result: Result<(), CliError>) -> ExitCode {
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(CliError::Usage(e)) => {
+            let _ = e.print();
+            ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2))
+        }
+        Err(e) => {
+            let msg = e.to_string();
+            if msg.starts_with("error") {
+                eprint!("{msg}");
+                if !msg.ends_with('\n') {
+                    eprintln!();
+                }
+            } else {
+                eprintln!("error: {msg}");
+            }
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Parses `args` (program name first) and runs the command against `pipeline`, writing the
+/// command's output to `out`.
+pub fn execute<I, T>(args: I, pipeline: &Pipeline, out: &mut dyn Write) -> Result<(), CliError>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    let cli = Cli::try_parse_from(args)?;
+    let store = Store::new(&cli.results);
+    match cli.command {
+        Command::Run {
+            file,
+            overrides,
+            jobs,
+            only,
+            force,
+            keep_going,
+            no_progress,
+        } => {
+            let exp = Experiment::load(&file, &overrides.set, pipeline)?;
+            let mut opts = RunOptions {
+                only,
+                force,
+                keep_going,
+                progress: !no_progress,
+                ..RunOptions::default()
+            };
+            if let Some(j) = jobs {
+                opts.jobs = j.max(1);
+            }
+            let report = exp.run(&store, &opts)?;
+            for (id, outcome) in &report.outcomes {
+                if let engine::Outcome::Failed(msg) | engine::Outcome::Skipped(msg) = outcome {
+                    let what = if matches!(outcome, engine::Outcome::Failed(_)) {
+                        "failed "
+                    } else {
+                        "skipped"
+                    };
+                    writeln!(out, "{what} {id}: {msg}")?;
+                }
+            }
+            writeln!(out, "{}", report.summary_line())?;
+            writeln!(out, "view: {}", store.root().join(exp.name()).display())?;
+            if report.failed() > 0 {
+                return Err(CliError::StagesFailed {
+                    failed: report.failed(),
+                });
+            }
+        }
+        Command::Plan {
+            file,
+            overrides,
+            force,
+        } => {
+            let exp = Experiment::load(&file, &overrides.set, pipeline)?;
+            write!(out, "{}", exp.plan(&store, &force)?)?;
+        }
+        Command::Diff { a, b } => {
+            let ea = Experiment::load(&a, &[], pipeline)?;
+            let eb = Experiment::load(&b, &[], pipeline)?;
+            write!(
+                out,
+                "{}",
+                engine::diff::diff(&ea.resolved, &ea.graph, &eb.resolved, &eb.graph)
+            )?;
+        }
+        Command::Why {
+            file,
+            stage,
+            overrides,
+        } => {
+            let exp = Experiment::load(&file, &overrides.set, pipeline)?;
+            write!(out, "{}", exp.why(&store, &stage)?)?;
+        }
+        Command::Show { files } => {
+            let exps = files
+                .iter()
+                .map(|f| Experiment::load(f, &[], pipeline))
+                .collect::<Result<Vec<_>, _>>()?;
+            let shown: Vec<engine::show::Shown<'_>> = exps
+                .iter()
+                .map(|e| engine::show::Shown {
+                    experiment: e.name(),
+                    graph: &e.graph,
+                })
+                .collect();
+            write!(out, "{}", engine::show::show(&shown, &store))?;
+        }
+        Command::Gc {
+            experiments,
+            dry_run,
+        } => {
+            let r = engine::gc::gc(&store, &experiments, pipeline, dry_run)?;
+            for (f, why) in &r.skipped {
+                writeln!(out, "skipped {}: {why}", f.display())?;
+            }
+            let verb = if dry_run { "would remove" } else { "removed" };
+            for (stage, key) in &r.removed {
+                writeln!(out, "{verb} {stage}/{key}")?;
+            }
+            writeln!(
+                out,
+                "gc: {verb} {} entries, kept {}, {} busy, {} stale scratch folders cleaned",
+                r.removed.len(),
+                r.kept,
+                r.busy,
+                r.scratch
+            )?;
+        }
+    }
+    Ok(())
+}
