@@ -11,7 +11,9 @@ struct Case {
 
 impl Case {
     fn new() -> Self {
-        Self { dir: tempfile::tempdir().unwrap() }
+        Self {
+            dir: tempfile::tempdir().unwrap(),
+        }
     }
     fn file(&self, name: &str, text: &str) -> PathBuf {
         let p = self.dir.path().join(name);
@@ -25,7 +27,9 @@ impl Case {
         let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
         let result = std::panic::catch_unwind(|| load(path, &sets));
         let result = result.unwrap_or_else(|_| panic!("loading {} panicked", path.display()));
-        let err = result.err().unwrap_or_else(|| panic!("{} resolved but should not", path.display()));
+        let err = result
+            .err()
+            .unwrap_or_else(|| panic!("{} resolved but should not", path.display()));
         let text = err.to_string();
         (err, text)
     }
@@ -35,7 +39,10 @@ impl Case {
 fn assert_points_at(text: &str, file: &str, line: usize, source: &str) {
     let want = format!("{file}:{line}:");
     assert!(text.contains(&want), "expected `{want}` in:\n{text}");
-    assert!(text.contains(&format!(" {line} | {source}")), "expected source line `{source}` in:\n{text}");
+    assert!(
+        text.contains(&format!(" {line} | {source}")),
+        "expected source line `{source}` in:\n{text}"
+    );
 }
 
 const HEAD: &str = "[experiment]\nname = \"e\"\n";
@@ -43,7 +50,10 @@ const HEAD: &str = "[experiment]\nname = \"e\"\n";
 #[test]
 fn syntax_error() {
     let c = Case::new();
-    let f = c.file("a.toml", "[experiment]\nname = \"e\"\n[network\nhidden = [1]\n");
+    let f = c.file(
+        "a.toml",
+        "[experiment]\nname = \"e\"\n[network\nhidden = [1]\n",
+    );
     let (_, t) = c.error(&f, &[]);
     assert!(t.contains("TOML syntax error"), "{t}");
     assert_points_at(&t, "a.toml", 3, "[network");
@@ -85,7 +95,10 @@ fn wrong_type_says_expected_and_found() {
     let f = c.file("a.toml", &format!("{HEAD}[train]\nlr = \"fast\"\n"));
     let (_, t) = c.error(&f, &[]);
     assert!(t.contains("wrong type for `train.lr`"), "{t}");
-    assert!(t.contains("expected f64") && t.contains("found string"), "{t}");
+    assert!(
+        t.contains("expected f64") && t.contains("found string"),
+        "{t}"
+    );
     assert_points_at(&t, "a.toml", 4, "lr = \"fast\"");
 }
 
@@ -110,10 +123,16 @@ fn missing_required_key() {
 #[test]
 fn missing_extends_target_points_at_the_entry() {
     let c = Case::new();
-    let f = c.file("sub/a.toml", &format!("extends = [\n  \"nope.toml\",\n]\n{HEAD}"));
+    let f = c.file(
+        "sub/a.toml",
+        &format!("extends = [\n  \"nope.toml\",\n]\n{HEAD}"),
+    );
     let (_, t) = c.error(&f, &[]);
     assert!(t.contains("`extends` target `nope.toml` not found"), "{t}");
-    assert!(t.contains("sub/nope.toml"), "resolved relative to the declaring file: {t}");
+    assert!(
+        t.contains("sub/nope.toml"),
+        "resolved relative to the declaring file: {t}"
+    );
     assert_points_at(&t, "a.toml", 2, "  \"nope.toml\",");
 }
 
@@ -124,7 +143,10 @@ fn extends_cycle_reports_the_chain() {
     let f = c.file("a.toml", &format!("extends = [\"b.toml\"]\n{HEAD}"));
     let (_, t) = c.error(&f, &[]);
     assert!(t.contains("`extends` cycle"), "{t}");
-    assert!(t.contains("a.toml -> ") && t.contains("b.toml -> ") && t.matches("a.toml").count() >= 3, "{t}");
+    assert!(
+        t.contains("a.toml -> ") && t.contains("b.toml -> ") && t.matches("a.toml").count() >= 3,
+        "{t}"
+    );
     assert_points_at(&t, "b.toml", 1, "extends = [\"a.toml\"]");
 }
 
@@ -140,8 +162,14 @@ fn extends_of_wrong_type() {
 #[test]
 fn error_in_parent_names_the_parent_file() {
     let c = Case::new();
-    c.file("base.toml", "[experiment]\nname = \"e\"\n\n[train]\nepochs = -3\n");
-    let f = c.file("child.toml", "extends = [\"base.toml\"]\n[network]\nhidden = [8]\n");
+    c.file(
+        "base.toml",
+        "[experiment]\nname = \"e\"\n\n[train]\nepochs = -3\n",
+    );
+    let f = c.file(
+        "child.toml",
+        "extends = [\"base.toml\"]\n[network]\nhidden = [8]\n",
+    );
     let (_, t) = c.error(&f, &[]);
     assert!(t.contains("`train.epochs`"), "{t}");
     assert_points_at(&t, "base.toml", 5, "epochs = -3");
@@ -180,10 +208,16 @@ fn set_of_wrong_type_names_the_argument() {
 #[test]
 fn out_of_range_probability_and_fraction() {
     let c = Case::new();
-    let f = c.file("a.toml", &format!("{HEAD}[train]\nval_fraction = 1.5\n[rollout.pushes]\nprobability = 2.0\n"));
+    let f = c.file(
+        "a.toml",
+        &format!("{HEAD}[train]\nval_fraction = 1.5\n[rollout.pushes]\nprobability = 2.0\n"),
+    );
     let (e, t) = c.error(&f, &[]);
     assert_eq!(e.diagnostics.len(), 2, "both problems reported:\n{t}");
-    assert!(t.contains("invalid value for `train.val_fraction`") && t.contains("found 1.5"), "{t}");
+    assert!(
+        t.contains("invalid value for `train.val_fraction`") && t.contains("found 1.5"),
+        "{t}"
+    );
     assert_points_at(&t, "a.toml", 4, "val_fraction = 1.5");
     assert_points_at(&t, "a.toml", 6, "probability = 2.0");
 }
@@ -191,9 +225,15 @@ fn out_of_range_probability_and_fraction() {
 #[test]
 fn inverted_range() {
     let c = Case::new();
-    let f = c.file("a.toml", &format!("{HEAD}[rollout]\nduration = [3.0, 1.0]\n"));
+    let f = c.file(
+        "a.toml",
+        &format!("{HEAD}[rollout]\nduration = [3.0, 1.0]\n"),
+    );
     let (_, t) = c.error(&f, &[]);
-    assert!(t.contains("`rollout.duration`") && t.contains("lo <= hi"), "{t}");
+    assert!(
+        t.contains("`rollout.duration`") && t.contains("lo <= hi"),
+        "{t}"
+    );
     assert_points_at(&t, "a.toml", 4, "duration = [3.0, 1.0]");
 }
 
@@ -202,23 +242,36 @@ fn eval_step_must_be_positive() {
     let c = Case::new();
     let f = c.file("a.toml", &format!("{HEAD}\n[[eval]]\nname = \"g\"\n\n[[eval]]\nname = \"h\"\nvx = {{ from = 0.0, to = 1.0, step = 0.0 }}\n"));
     let (e, t) = c.error(&f, &[]);
-    assert_eq!(e.diagnostics[0].key.as_deref(), Some("eval.1.vx.step"), "{t}");
+    assert_eq!(
+        e.diagnostics[0].key.as_deref(),
+        Some("eval.1.vx.step"),
+        "{t}"
+    );
     assert_points_at(&t, "a.toml", 9, "vx = { from = 0.0, to = 1.0, step = 0.0 }");
 }
 
 #[test]
 fn unknown_key_inside_an_eval_grid() {
     let c = Case::new();
-    let f = c.file("a.toml", &format!("{HEAD}[[eval]]\nname = \"g\"\nduraton_s = 3\n"));
+    let f = c.file(
+        "a.toml",
+        &format!("{HEAD}[[eval]]\nname = \"g\"\nduraton_s = 3\n"),
+    );
     let (_, t) = c.error(&f, &[]);
-    assert!(t.contains("unknown key `eval.0.duraton_s`") && t.contains("did you mean `duration_s`?"), "{t}");
+    assert!(
+        t.contains("unknown key `eval.0.duraton_s`") && t.contains("did you mean `duration_s`?"),
+        "{t}"
+    );
     assert_points_at(&t, "a.toml", 5, "duraton_s = 3");
 }
 
 #[test]
 fn duplicate_eval_names() {
     let c = Case::new();
-    let f = c.file("a.toml", &format!("{HEAD}[[eval]]\nname = \"g\"\n[[eval]]\nname = \"g\"\n"));
+    let f = c.file(
+        "a.toml",
+        &format!("{HEAD}[[eval]]\nname = \"g\"\n[[eval]]\nname = \"g\"\n"),
+    );
     let (_, t) = c.error(&f, &[]);
     assert!(t.contains("`eval.1.name`") && t.contains("unique"), "{t}");
     assert_points_at(&t, "a.toml", 6, "name = \"g\"");
@@ -229,14 +282,20 @@ fn unknown_goal_preset_suggests() {
     let c = Case::new();
     let f = c.file("a.toml", &format!("{HEAD}[goals]\nmine = \"vel_giat\"\n"));
     let (_, t) = c.error(&f, &[]);
-    assert!(t.contains("`goals.mine`") && t.contains("did you mean `vel_gait`?"), "{t}");
+    assert!(
+        t.contains("`goals.mine`") && t.contains("did you mean `vel_gait`?"),
+        "{t}"
+    );
     assert_points_at(&t, "a.toml", 4, "mine = \"vel_giat\"");
 }
 
 #[test]
 fn unknown_goal_block_suggests() {
     let c = Case::new();
-    let f = c.file("a.toml", &format!("{HEAD}[goals.mine]\nblocks = [\"contact\", \"velocty\"]\n"));
+    let f = c.file(
+        "a.toml",
+        &format!("{HEAD}[goals.mine]\nblocks = [\"contact\", \"velocty\"]\n"),
+    );
     let (_, t) = c.error(&f, &[]);
     assert!(t.contains("did you mean `velocity`?"), "{t}");
     assert!(t.contains("a.toml:4:"), "{t}");
@@ -245,9 +304,16 @@ fn unknown_goal_block_suggests() {
 #[test]
 fn unknown_enum_value_suggests() {
     let c = Case::new();
-    let f = c.file("a.toml", &format!("{HEAD}[expert]\nkind = \"quadruped_mcp\"\n"));
+    let f = c.file(
+        "a.toml",
+        &format!("{HEAD}[expert]\nkind = \"quadruped_mcp\"\n"),
+    );
     let (_, t) = c.error(&f, &[]);
-    assert!(t.contains("invalid value for `expert.kind`") && t.contains("did you mean `quadruped_mpc`?"), "{t}");
+    assert!(
+        t.contains("invalid value for `expert.kind`")
+            && t.contains("did you mean `quadruped_mpc`?"),
+        "{t}"
+    );
     assert_points_at(&t, "a.toml", 4, "kind = \"quadruped_mcp\"");
 }
 

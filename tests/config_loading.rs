@@ -6,7 +6,9 @@ use gaitlab::config::schema::{GoalBlock, Sweep};
 use gaitlab::config::{load, Origin};
 
 fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/config").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/config")
+        .join(name)
 }
 
 #[test]
@@ -16,22 +18,40 @@ fn child_overrides_parent_and_provenance_names_the_file_and_line() {
     assert_eq!(r.config.network.hidden, vec![512, 512, 512]);
     assert_eq!(r.config.rollout.n_rollouts, 10, "inherited from base");
     let hidden = r.provenance.get("network.hidden");
-    assert!(matches!(&hidden.origin, Origin::File(p) if p.ends_with("ablations/wide.toml")), "{hidden:?}");
+    assert!(
+        matches!(&hidden.origin, Origin::File(p) if p.ends_with("ablations/wide.toml")),
+        "{hidden:?}"
+    );
     assert_eq!(hidden.line, Some(8));
     let n = r.provenance.get("rollout.n_rollouts");
-    assert!(matches!(&n.origin, Origin::File(p) if p.ends_with("config/base.toml")), "{n:?}");
+    assert!(
+        matches!(&n.origin, Origin::File(p) if p.ends_with("config/base.toml")),
+        "{n:?}"
+    );
     assert_eq!(n.line, Some(10));
     assert_eq!(r.provenance.get("train.lr").origin, Origin::Default);
     assert_eq!(r.files.len(), 2);
-    assert!(r.files[0].ends_with("config/base.toml"), "parents first: {:?}", r.files);
+    assert!(
+        r.files[0].ends_with("config/base.toml"),
+        "parents first: {:?}",
+        r.files
+    );
     // Paths are shown as written, `..` removed lexically.
-    assert!(!r.files[0].to_string_lossy().contains(".."), "{:?}", r.files);
+    assert!(
+        !r.files[0].to_string_lossy().contains(".."),
+        "{:?}",
+        r.files
+    );
 }
 
 #[test]
 fn diamond_extends_merges_shared_parent_once_in_order() {
     let r = load(&fixture("ablations/diamond.toml"), &[]).unwrap();
-    assert_eq!(r.config.network.hidden, vec![512, 512, 512], "wide's value survives: base is not merged again after it");
+    assert_eq!(
+        r.config.network.hidden,
+        vec![512, 512, 512],
+        "wide's value survives: base is not merged again after it"
+    );
     assert_eq!(r.config.train.lr, 0.0005);
     assert_eq!(r.config.experiment.name, "fixture_diamond");
     assert_eq!(r.files.len(), 4);
@@ -39,16 +59,30 @@ fn diamond_extends_merges_shared_parent_once_in_order() {
 
 #[test]
 fn set_overrides_win_and_are_recorded_as_such() {
-    let sets = vec!["network.hidden=[64, 64]".to_string(), "robot.name=bolt".to_string(), "train.lr=1e-4".to_string()];
+    let sets = vec![
+        "network.hidden=[64, 64]".to_string(),
+        "robot.name=bolt".to_string(),
+        "train.lr=1e-4".to_string(),
+    ];
     let r = load(&fixture("ablations/wide.toml"), &sets).unwrap();
     assert_eq!(r.config.network.hidden, vec![64, 64]);
     assert_eq!(r.config.robot.name, "bolt");
     assert_eq!(r.config.robot.resolved_dir(), "robots/bolt");
     assert_eq!(r.config.train.lr, 1e-4);
-    assert_eq!(r.provenance.get("network.hidden").origin, Origin::Set("network.hidden=[64, 64]".into()));
-    assert_eq!(r.provenance.get("network.hidden").to_string(), "--set network.hidden=[64, 64]");
+    assert_eq!(
+        r.provenance.get("network.hidden").origin,
+        Origin::Set("network.hidden=[64, 64]".into())
+    );
+    assert_eq!(
+        r.provenance.get("network.hidden").to_string(),
+        "--set network.hidden=[64, 64]"
+    );
     // A later --set wins over an earlier one.
-    let r = load(&fixture("base.toml"), &["train.epochs=3".into(), "train.epochs=7".into()]).unwrap();
+    let r = load(
+        &fixture("base.toml"),
+        &["train.epochs=3".into(), "train.epochs=7".into()],
+    )
+    .unwrap();
     assert_eq!(r.config.train.epochs, 7);
 }
 
@@ -72,7 +106,10 @@ fn minimal_file_gets_documented_defaults_and_presets_expand() {
     assert_eq!(c.rollout.gaits.get("trot"), Some(&1.0));
     assert_eq!(c.plot.formats.len(), 2);
     assert_eq!(c.goals["con"].blocks, vec![GoalBlock::Contact]);
-    assert_eq!(c.goals["mine"].blocks, vec![GoalBlock::Velocity, GoalBlock::Phase]);
+    assert_eq!(
+        c.goals["mine"].blocks,
+        vec![GoalBlock::Velocity, GoalBlock::Phase]
+    );
     assert_eq!(c.goals["mine"].contact_horizon, 2);
 }
 

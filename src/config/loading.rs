@@ -271,10 +271,10 @@ impl Loader {
                 .map(|(_, d)| d.display().to_string())
                 .collect();
             chain.push(display.display().to_string());
-            return Err(at(Diagnostic::new("`extends` cycle")
+            let d = Diagnostic::new("`extends` cycle")
                 .key("extends")
-                .detail(format!("cycle: {}", chain.join(" -> ")))))
-            .map_err(ConfigError::one);
+                .detail(format!("cycle: {}", chain.join(" -> ")));
+            return Err(at(d).into());
         }
         if self.loaded.contains(&canonical) {
             return Ok(());

@@ -634,7 +634,7 @@ impl Sweep {
         match self {
             Sweep::List(v) => v.clone(),
             Sweep::Range { from, to, step } => {
-                if !(*step > 0.0) || to < from {
+                if step.is_nan() || *step <= 0.0 || to < from {
                     return Vec::new();
                 }
                 let n = ((to - from) / step + 1e-3).floor() as usize;

@@ -190,10 +190,10 @@ pub fn run(
 
     let mut state = vec![State::Pending; n];
     let mut outcomes: Vec<Option<Outcome>> = vec![None; n];
-    for i in 0..n {
-        if !keep[i] {
-            state[i] = State::Bad;
-            outcomes[i] = Some(Outcome::Skipped("not selected by --only".into()));
+    for ((kept, st), outcome) in keep.iter().zip(state.iter_mut()).zip(outcomes.iter_mut()) {
+        if !kept {
+            *st = State::Bad;
+            *outcome = Some(Outcome::Skipped("not selected by --only".into()));
         }
     }
     let jobs = opts.jobs.max(1);

@@ -78,7 +78,7 @@ pub fn show(experiments: &[Shown<'_>], store: &Store) -> String {
             line.extend(metrics.iter().map(|m| {
                 r.metrics
                     .get(*m)
-                    .map(|v| format!("{v:.4}"))
+                    .map(|v| number(*v))
                     .unwrap_or_else(|| "-".into())
             }));
             table.push(line);
@@ -108,4 +108,13 @@ pub fn show(experiments: &[Shown<'_>], store: &Store) -> String {
         out.push('\n');
     }
     out
+}
+
+/// Integers without decimals, other values with 4 decimals.
+fn number(v: f64) -> String {
+    if v.fract() == 0.0 && v.abs() < 1e15 {
+        format!("{v:.0}")
+    } else {
+        format!("{v:.4}")
+    }
 }
