@@ -8,7 +8,7 @@ use std::ffi::OsString;
 use std::io::Write;
 use std::process::ExitCode;
 
-use clap::Parser;
+use clap::{CommandFactory, FromArgMatches};
 
 use crate::engine::{self, Experiment, Pipeline, RunOptions, Store};
 
@@ -77,7 +77,17 @@ where
     I: IntoIterator<Item = T>,
     T: Into<OsString> + Clone,
 {
-    let cli = Cli::try_parse_from(args)?;
+    let args: Vec<OsString> = args.into_iter().map(Into::into).collect();
+    let invoked_as_xtask = args
+        .first()
+        .and_then(|a| std::path::Path::new(a).file_stem())
+        .is_some_and(|s| s == "xtask");
+    let mut command = Cli::command();
+    if invoked_as_xtask {
+        command = command.bin_name("cargo xtask");
+    }
+    let matches = command.try_get_matches_from(args)?;
+    let cli = Cli::from_arg_matches(&matches)?;
     let store = Store::new(&cli.results);
     match cli.command {
         Command::Run {

@@ -41,6 +41,13 @@ impl KeyPreimage {
     }
 }
 
+/// blake3 (hex) of a file's bytes. Stages whose outputs depend on files outside the configuration
+/// (a robot's URDF and robot.toml, say) put these digests into their params, so editing the file
+/// changes the key.
+pub fn file_digest(path: &std::path::Path) -> std::io::Result<String> {
+    Ok(blake3::hash(&std::fs::read(path)?).to_hex().to_string())
+}
+
 /// Returns `v` with every object's keys in sorted order.
 pub fn canonicalize(v: &serde_json::Value) -> serde_json::Value {
     let mut text = String::new();
