@@ -476,7 +476,7 @@ fn polar_writes_png_and_svg_in_both_layouts() {
     .unwrap();
     let (a, b) = (read_png(&over[0]), read_png(&panels[0]));
     assert!(
-        b.width > 3 * a.width,
+        b.width >= 4 * 400 && a.width < 2 * 400,
         "4 panels {} vs overlay {}",
         b.width,
         a.width

@@ -189,3 +189,12 @@ fn bad_frames_are_errors_and_nan_states_still_draw() {
         .unwrap_err();
     assert!(err.to_string().contains("fps"), "{err}");
 }
+
+#[test]
+fn segments_follow_the_kinematic_tree() {
+    let parents = [None, Some(0), Some(1), Some(0), Some(3)];
+    assert_eq!(
+        segments_from_parents(&parents),
+        vec![(0, 1), (1, 2), (0, 3), (3, 4)]
+    );
+}

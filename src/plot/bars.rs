@@ -8,7 +8,9 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
 
 use super::error::PlotError;
-use super::legend::{draw_row_legend, row_legend_height, text_width, LegendEntry, Swatch};
+use super::legend::{
+    draw_row_legend, row_legend_height, text_width, title_width, LegendEntry, Swatch,
+};
 use super::output::{render, Canvas, DrawFailure, ImageFormat};
 use super::style::{
     anchored, bold, palette_color, text, AXIS_DESC_SIZE, GRID_COLOR, NOTE_SIZE, TICK_SIZE,
@@ -157,8 +159,8 @@ impl<'a> BarCanvas<'a> {
             .max()
             .unwrap_or(0);
         let plot_w = plot_w.max(n as i32 * (group_label_w + 20));
-        let width = (2 * MARGIN + y_area + plot_w + 16)
-            .max(text_width(&chart.title, TITLE_SIZE) + 2 * MARGIN + 20);
+        let width =
+            (2 * MARGIN + y_area + plot_w + 16).max(title_width(&chart.title) + 2 * MARGIN + 20);
         let entries: Vec<LegendEntry> = chart
             .series
             .iter()

@@ -10,7 +10,7 @@ use plotters::style::text_anchor::{HPos, VPos};
 
 use super::colormap::Colormap;
 use super::error::PlotError;
-use super::legend::text_width;
+use super::legend::{text_width, title_width};
 use super::output::{render, Canvas, DrawFailure, ImageFormat};
 use super::style::{
     anchored, bold, text, AXIS_DESC_SIZE, NOTE_SIZE, PANEL_TITLE_SIZE, SECONDARY_TEXT, TICK_SIZE,
@@ -286,6 +286,7 @@ impl<'a> HeatmapCanvas<'a> {
         let fy = move |v: &f64| format_tick(*v, y_dec);
         let mut mesh = chart.configure_mesh();
         mesh.disable_mesh()
+            .set_all_tick_mark_size(5)
             .x_labels(7)
             .y_labels(7)
             .label_style(text(TICK_SIZE))
@@ -363,6 +364,7 @@ impl<'a> HeatmapCanvas<'a> {
             .configure_mesh()
             .disable_mesh()
             .disable_x_axis()
+            .set_all_tick_mark_size(5)
             .y_labels(6)
             .label_style(text(TICK_SIZE))
             .axis_desc_style(text(AXIS_DESC_SIZE))
@@ -380,7 +382,8 @@ impl<'a> HeatmapCanvas<'a> {
 impl Canvas for HeatmapCanvas<'_> {
     fn size(&self) -> (u32, u32) {
         let rows = self.fig.rows.len() as i32;
-        let w = self.colorbar_left() + CB_W + self.cb_label_w + MARGIN;
+        let w = (self.colorbar_left() + CB_W + self.cb_label_w + MARGIN)
+            .max(title_width(&self.fig.title) + 2 * MARGIN);
         let h = self.panel_top(0) + rows * self.panel_h + (rows - 1) * ROW_GAP + X_LABEL_H + MARGIN;
         (w as u32, h as u32)
     }

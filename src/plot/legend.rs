@@ -40,6 +40,15 @@ pub(crate) fn text_width(s: &str, size: f64) -> i32 {
         .unwrap_or((s.chars().count() as f64 * size * 0.6) as i32)
 }
 
+/// Width in pixels of `s` as a bold figure title.
+pub(crate) fn title_width(s: &str) -> i32 {
+    super::style::bold(super::style::TITLE_SIZE)
+        .font
+        .box_size(s)
+        .map(|(w, _)| w as i32)
+        .unwrap_or((s.chars().count() as f64 * super::style::TITLE_SIZE * 0.7) as i32)
+}
+
 fn entry_width(e: &LegendEntry) -> i32 {
     SWATCH_W + SWATCH_GAP + text_width(&e.label, LEGEND_SIZE)
 }

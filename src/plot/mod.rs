@@ -37,7 +37,7 @@ pub use heatmap::{draw_heatmap_grid, panel_from_cells, HeatmapGrid, HeatmapRow, 
 pub use output::{output_path, ImageFormat};
 pub use polar::{draw_polar, PolarFigure, PolarLayout, PolarMark, PolarPoint, PolarSeries};
 pub use stick_figure::{
-    draw_stick_figure_frame, select_frames, write_stick_figure_gif, GifOptions,
-    StickFigureAnimation, StickFrame,
+    draw_stick_figure_frame, segments_from_parents, select_frames, write_stick_figure_gif,
+    GifOptions, StickFigureAnimation, StickFrame,
 };
 pub use style::{palette_color, REFERENCE_COLOR};

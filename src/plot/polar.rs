@@ -10,8 +10,8 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
 
 use super::error::PlotError;
-use super::legend::text_width;
 use super::legend::{draw_row_legend, row_legend_height, LegendEntry, Swatch};
+use super::legend::{text_width, title_width};
 use super::output::{render, Canvas, DrawFailure, ImageFormat};
 use super::style::{
     anchored, bold, palette_color, text, GRID_COLOR, NOTE_SIZE, PANEL_TITLE_SIZE, REFERENCE_COLOR,
@@ -173,8 +173,7 @@ impl<'a> PolarCanvas<'a> {
     }
 
     fn width(&self) -> i32 {
-        (2 * MARGIN + self.panels_width())
-            .max(2 * MARGIN + text_width(&self.fig.title, TITLE_SIZE) + 20)
+        (2 * MARGIN + self.panels_width()).max(2 * MARGIN + title_width(&self.fig.title) + 20)
     }
 
     /// Left edge of the first panel (panels are centred when the title is wider).

@@ -11,6 +11,7 @@ use plotters::style::text_anchor::{HPos, VPos};
 
 use super::error::PlotError;
 use super::font::ensure_font;
+use super::legend::text_width;
 use super::output::{create_parent, render, Canvas, DrawFailure, ImageFormat};
 use super::style::{anchored, bold, text, GRID_COLOR, NOTE_SIZE, SECONDARY_TEXT};
 
@@ -58,10 +59,19 @@ impl Default for GifOptions {
         GifOptions {
             fps: 25.0,
             playback_speed: 1.0,
-            size: (960, 420),
+            size: (800, 360),
             view_width: 1.2,
         }
     }
+}
+
+/// Skeleton segments of a kinematic tree: one `(parent, child)` per point with a parent.
+pub fn segments_from_parents(parents: &[Option<usize>]) -> Vec<(usize, usize)> {
+    parents
+        .iter()
+        .enumerate()
+        .filter_map(|(child, p)| p.map(|p| (p, child)))
+        .collect()
 }
 
 /// Indices of the frames shown at one GIF frame every `interval` seconds of `times`.
@@ -77,7 +87,7 @@ pub fn select_frames(times: &[f64], interval: f64) -> Vec<usize> {
             continue;
         }
         let start = *t0.get_or_insert(t);
-        if !(interval > 0.0) {
+        if interval.is_nan() || interval <= 0.0 {
             keep.push(i);
             continue;
         }
@@ -117,14 +127,22 @@ pub fn write_stick_figure_gif(
     let times: Vec<f64> = anim.frames.iter().map(|f| f.t).collect();
     let shown = select_frames(&times, opts.playback_speed / opts.fps);
     let cameras = cameras(anim);
-    let delay_ms = (1000.0 / opts.fps).round() as u32;
+    let delay_cs = (100.0 / opts.fps).round().max(1.0) as u16;
     let draw_err = |message: String| PlotError::Draw {
         path: path.to_path_buf(),
         message,
     };
-    let backend =
-        BitMapBackend::gif(path, opts.size, delay_ms).map_err(|e| draw_err(e.to_string()))?;
-    let root = backend.into_drawing_area();
+    let file = std::fs::File::create(path).map_err(|source| PlotError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let (w, h) = opts.size;
+    let mut encoder = gif::Encoder::new(std::io::BufWriter::new(file), w as u16, h as u16, &[])
+        .map_err(|e| draw_err(e.to_string()))?;
+    encoder
+        .set_repeat(gif::Repeat::Infinite)
+        .map_err(|e| draw_err(e.to_string()))?;
+    let mut rgb = vec![0u8; 3 * w as usize * h as usize];
     for &i in &shown {
         let canvas = FrameCanvas {
             anim,
@@ -132,15 +150,81 @@ pub fn write_stick_figure_gif(
             frame: i,
             camera: cameras[i],
         };
-        let result: Result<(), DrawFailure> = (|| {
-            root.fill(&WHITE)?;
-            canvas.draw(&root)?;
-            root.present()?;
-            Ok(())
-        })();
+        let result = draw_into_buffer(&canvas, &mut rgb, opts.size);
         result.map_err(|DrawFailure(m)| draw_err(m))?;
+        let mut frame = indexed_frame(&rgb, w as u16, h as u16);
+        frame.delay = delay_cs;
+        encoder
+            .write_frame(&frame)
+            .map_err(|e| draw_err(e.to_string()))?;
     }
+    drop(encoder);
     Ok((path.to_path_buf(), shown.len()))
+}
+
+fn draw_into_buffer(
+    canvas: &FrameCanvas<'_>,
+    rgb: &mut [u8],
+    size: (u32, u32),
+) -> Result<(), DrawFailure> {
+    let root = BitMapBackend::with_buffer(rgb, size).into_drawing_area();
+    root.fill(&WHITE)?;
+    canvas.draw(&root)?;
+    root.present()?;
+    Ok(())
+}
+
+/// A GIF frame with an exact palette of the 256 most frequent colours; rarer ones (anti-aliased
+/// text edges) map to their nearest palette entry. Several times faster than NeuQuant on every
+/// frame, and flat colours (contact feet, links) stay exact.
+fn indexed_frame(rgb: &[u8], w: u16, h: u16) -> gif::Frame<'static> {
+    use std::collections::HashMap;
+    let mut counts: HashMap<[u8; 3], u32> = HashMap::new();
+    for_each_run(rgb, |c, n| *counts.entry(c).or_insert(0) += n);
+    let mut colors: Vec<([u8; 3], u32)> = counts.into_iter().collect();
+    colors.sort_unstable_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    let palette: Vec<[u8; 3]> = colors.iter().take(256).map(|c| c.0).collect();
+    let mut index: HashMap<[u8; 3], u8> = palette
+        .iter()
+        .enumerate()
+        .map(|(i, c)| (*c, i as u8))
+        .collect();
+    let dist = |a: &[u8; 3], b: &[u8; 3]| -> i32 {
+        (0..3).map(|k| (a[k] as i32 - b[k] as i32).pow(2)).sum()
+    };
+    for (c, _) in colors.iter().skip(256) {
+        let nearest = (0..palette.len())
+            .min_by_key(|&i| dist(&palette[i], c))
+            .unwrap_or(0);
+        index.insert(*c, nearest as u8);
+    }
+    let mut pixels = Vec::with_capacity(rgb.len() / 3);
+    for_each_run(rgb, |c, n| {
+        let i = index.get(&c).copied().unwrap_or(0);
+        pixels.extend(std::iter::repeat_n(i, n as usize));
+    });
+    let flat: Vec<u8> = palette.iter().flatten().copied().collect();
+    gif::Frame::from_palette_pixels(w, h, &pixels, &flat, None)
+}
+
+/// Calls `f(colour, run length)` for each run of equal RGB pixels.
+fn for_each_run(rgb: &[u8], mut f: impl FnMut([u8; 3], u32)) {
+    let mut run: Option<([u8; 3], u32)> = None;
+    for px in rgb.chunks_exact(3) {
+        let c = [px[0], px[1], px[2]];
+        match &mut run {
+            Some((rc, n)) if *rc == c => *n += 1,
+            _ => {
+                if let Some((rc, n)) = run {
+                    f(rc, n);
+                }
+                run = Some((c, 1));
+            }
+        }
+    }
+    if let Some((rc, n)) = run {
+        f(rc, n);
+    }
 }
 
 /// Draws frame `index` as a still to `stem.png` / `stem.svg`; returns the written paths.
@@ -441,13 +525,21 @@ impl Canvas for FrameCanvas<'_> {
             anchored(bold(20.0), HPos::Left, VPos::Center),
         ))?;
         let in_contact = frame.contacts.iter().filter(|&&c| c).count();
+        let long = format!(
+            "t = {:.2} s   feet in contact (filled): {}/{}",
+            frame.t,
+            in_contact,
+            frame.contacts.len()
+        );
+        let title_w = text_width(&self.anim.title, 20.0) * 11 / 10;
+        // Narrow images keep only the time, so it never runs into the title.
+        let label = if title_w + text_width(&long, 16.0) + 3 * MARGIN <= w as i32 {
+            long
+        } else {
+            format!("t = {:.2} s", frame.t)
+        };
         root.draw(&Text::new(
-            format!(
-                "t = {:.2} s   contacts {}/{}",
-                frame.t,
-                in_contact,
-                frame.contacts.len()
-            ),
+            label,
             (w as i32 - MARGIN, MARGIN + TITLE_H / 2),
             anchored(text(16.0).color(&SECONDARY_TEXT), HPos::Right, VPos::Center),
         ))?;
