@@ -110,7 +110,8 @@ impl<'a> CurveCanvas<'a> {
             if hi <= lo {
                 hi = lo * 10.0;
             }
-            (lo, hi)
+            // A hair outside the decades, so both end decades get their labels.
+            (lo * 0.999, hi * 1.001)
         } else if y0 == y1 {
             (y0 - 0.5, y1 + 0.5)
         } else {

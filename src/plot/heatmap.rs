@@ -323,8 +323,11 @@ impl<'a> HeatmapCanvas<'a> {
                 }),
         )?;
         if let Some((ix0, ix1, iy0, iy1)) = self.outline {
-            chart.draw_series(std::iter::once(Rectangle::new(
-                [(xe[ix0], ye[iy0]), (xe[ix1 + 1], ye[iy1 + 1])],
+            let (x0, x1, y0, y1) = (xe[ix0], xe[ix1 + 1], ye[iy0], ye[iy1 + 1]);
+            // A path, not a Rectangle: plotters' SVG backend drops a rectangle's stroke width.
+            // The first edge is repeated so the closing corner has no notch.
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0), (x1, y0)],
                 OUTLINE_COLOR.stroke_width(3),
             )))?;
         }
