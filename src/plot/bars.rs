@@ -8,6 +8,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
 
 use super::error::PlotError;
+use super::font::ensure_font;
 use super::legend::{
     draw_row_legend, row_legend_height, text_width, title_width, LegendEntry, Swatch,
 };
@@ -55,6 +56,8 @@ pub fn draw_bar_chart(
     stem: &Path,
     formats: &[ImageFormat],
 ) -> Result<Vec<PathBuf>, PlotError> {
+    // Layout measures text, so the font must be registered first.
+    ensure_font()?;
     let canvas = BarCanvas::new(chart, stem)?;
     render(&canvas, stem, formats)
 }

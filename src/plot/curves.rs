@@ -10,6 +10,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
 
 use super::error::PlotError;
+use super::font::ensure_font;
 use super::legend::{column_legend_width, draw_column_legend, LegendEntry, Swatch, LEGEND_LINE_H};
 use super::output::{render, Canvas, DrawFailure, ImageFormat};
 use super::style::{
@@ -51,6 +52,8 @@ pub fn draw_curves(
     stem: &Path,
     formats: &[ImageFormat],
 ) -> Result<Vec<PathBuf>, PlotError> {
+    // Layout measures text, so the font must be registered first.
+    ensure_font()?;
     let canvas = CurveCanvas::new(figure, stem)?;
     render(&canvas, stem, formats)
 }

@@ -10,6 +10,7 @@ use plotters::style::text_anchor::{HPos, VPos};
 
 use super::colormap::Colormap;
 use super::error::PlotError;
+use super::font::ensure_font;
 use super::legend::{text_width, title_width};
 use super::output::{render, Canvas, DrawFailure, ImageFormat};
 use super::style::{
@@ -124,6 +125,8 @@ pub fn draw_heatmap_grid(
     stem: &Path,
     formats: &[ImageFormat],
 ) -> Result<Vec<PathBuf>, PlotError> {
+    // Layout measures text, so the font must be registered first.
+    ensure_font()?;
     let canvas = HeatmapCanvas::new(figure, stem)?;
     render(&canvas, stem, formats)
 }
@@ -324,10 +327,11 @@ impl<'a> HeatmapCanvas<'a> {
         )?;
         if let Some((ix0, ix1, iy0, iy1)) = self.outline {
             let (x0, x1, y0, y1) = (xe[ix0], xe[ix1 + 1], ye[iy0], ye[iy1 + 1]);
+            let xm = 0.5 * (x0 + x1);
             // A path, not a Rectangle: plotters' SVG backend drops a rectangle's stroke width.
-            // The first edge is repeated so the closing corner has no notch.
+            // It starts mid-edge so every corner is a join (no notch at the closing corner).
             chart.draw_series(std::iter::once(PathElement::new(
-                vec![(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0), (x1, y0)],
+                vec![(xm, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0), (xm, y0)],
                 OUTLINE_COLOR.stroke_width(3),
             )))?;
         }

@@ -10,6 +10,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
 
 use super::error::PlotError;
+use super::font::ensure_font;
 use super::legend::{draw_row_legend, row_legend_height, LegendEntry, Swatch};
 use super::legend::{text_width, title_width};
 use super::output::{render, Canvas, DrawFailure, ImageFormat};
@@ -86,6 +87,8 @@ pub fn draw_polar(
     stem: &Path,
     formats: &[ImageFormat],
 ) -> Result<Vec<PathBuf>, PlotError> {
+    // Layout measures text, so the font must be registered first.
+    ensure_font()?;
     let canvas = PolarCanvas::new(figure, stem)?;
     render(&canvas, stem, formats)
 }

@@ -13,7 +13,7 @@ use super::error::PlotError;
 use super::font::ensure_font;
 use super::legend::text_width;
 use super::output::{create_parent, render, Canvas, DrawFailure, ImageFormat};
-use super::style::{anchored, bold, text, GRID_COLOR, NOTE_SIZE, SECONDARY_TEXT};
+use super::style::{anchored, bold, text, GRID_COLOR, SECONDARY_TEXT};
 
 /// The robot at one instant.
 #[derive(Clone, Debug)]
@@ -235,6 +235,7 @@ pub fn draw_stick_figure_frame(
     stem: &Path,
     formats: &[ImageFormat],
 ) -> Result<Vec<PathBuf>, PlotError> {
+    ensure_font()?;
     validate(anim, opts, stem)?;
     if index >= anim.frames.len() {
         return Err(invalid(
@@ -377,7 +378,7 @@ impl FrameCanvas<'_> {
         y: (f64, f64),
     ) -> Result<View<'b, DB>, DrawFailure> {
         let mut chart = ChartBuilder::on(area)
-            .caption(caption, text(15.0))
+            .caption(caption, text(16.0))
             .x_label_area_size(X_AREA)
             .y_label_area_size(Y_AREA)
             .build_cartesian_2d(x.0..x.1, y.0..y.1)?;
@@ -387,7 +388,7 @@ impl FrameCanvas<'_> {
             .disable_mesh()
             .x_labels(5)
             .y_labels(4)
-            .label_style(text(NOTE_SIZE - 1.0))
+            .label_style(text(12.0))
             .x_label_formatter(&fmt)
             .y_label_formatter(&fmt)
             .draw()?;

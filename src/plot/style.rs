@@ -5,18 +5,21 @@ use plotters::style::{FontStyle, IntoFont, RGBColor, TextStyle, BLACK};
 
 use super::font::FONT_FAMILY;
 
+// Sizes are even: plotters' ab_glyph renderer places glyphs at `size / 2 + top` truncated to
+// whole pixels, so odd sizes lift dots and commas by a pixel against the digits.
+
 /// Figure title.
 pub(crate) const TITLE_SIZE: f64 = 24.0;
 /// Panel titles and column headers.
-pub(crate) const PANEL_TITLE_SIZE: f64 = 19.0;
+pub(crate) const PANEL_TITLE_SIZE: f64 = 20.0;
 /// Axis descriptions ("vx [m/s]").
-pub(crate) const AXIS_DESC_SIZE: f64 = 17.0;
+pub(crate) const AXIS_DESC_SIZE: f64 = 18.0;
 /// Tick labels.
-pub(crate) const TICK_SIZE: f64 = 15.0;
+pub(crate) const TICK_SIZE: f64 = 16.0;
 /// Legend entries.
 pub(crate) const LEGEND_SIZE: f64 = 16.0;
 /// Small annotations (values on bars, ring labels).
-pub(crate) const NOTE_SIZE: f64 = 13.0;
+pub(crate) const NOTE_SIZE: f64 = 14.0;
 
 /// Regular text of `size` pixels in black, anchored at its top-left corner.
 pub(crate) fn text(size: f64) -> TextStyle<'static> {
