@@ -98,7 +98,7 @@ fn nearest_cell(centers: &[f64], v: f64) -> Option<usize> {
     let edges = cell_edges(centers);
     (0..centers.len()).find(|&i| {
         let tol = 1e-9 * (edges[i + 1] - edges[i]).abs().max(1.0);
-        v >= edges[i] - tol && v <= edges[i + 1] + tol
+        (edges[i] - tol..=edges[i + 1] + tol).contains(&v)
     })
 }
 
@@ -209,7 +209,7 @@ impl<'a> HeatmapCanvas<'a> {
                 let inside = |centers: &[f64], (lo, hi): (f64, f64)| {
                     let tol = 1e-9 * (hi - lo).abs().max(1.0);
                     let idx: Vec<usize> = (0..centers.len())
-                        .filter(|&i| centers[i] >= lo - tol && centers[i] <= hi + tol)
+                        .filter(|&i| (lo - tol..=hi + tol).contains(&centers[i]))
                         .collect();
                     idx.first().copied().zip(idx.last().copied())
                 };

@@ -37,7 +37,7 @@ pub(crate) fn text_width(s: &str, size: f64) -> i32 {
         .font
         .box_size(s)
         .map(|(w, _)| w as i32)
-        .unwrap_or((s.chars().count() as f64 * size * 0.6) as i32)
+        .unwrap_or_else(|_| (s.chars().count() as f64 * size * 0.6) as i32)
 }
 
 /// Width in pixels of `s` as a bold figure title.
@@ -46,7 +46,7 @@ pub(crate) fn title_width(s: &str) -> i32 {
         .font
         .box_size(s)
         .map(|(w, _)| w as i32)
-        .unwrap_or((s.chars().count() as f64 * super::style::TITLE_SIZE * 0.7) as i32)
+        .unwrap_or_else(|_| (s.chars().count() as f64 * super::style::TITLE_SIZE * 0.7) as i32)
 }
 
 fn entry_width(e: &LegendEntry) -> i32 {
