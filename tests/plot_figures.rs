@@ -221,6 +221,16 @@ fn heatmap_grid_writes_png_and_svg() {
         img.width
     );
     assert_eq!(narrow.height, img.height);
+
+    // The training range is outlined in red in every panel, and only when asked for.
+    let red = |img: &Image| img.rgb.iter().filter(|p| **p == [0xe3, 0x1a, 0x1c]).count();
+    // 8 panels × a 3 px wide outline of 7 × 7 cells of about 15 px.
+    assert!(red(&img) > 8 * 3 * 4 * 90, "outline pixels: {}", red(&img));
+    let mut plain = fig.clone();
+    plain.outline = None;
+    let plain =
+        read_png(&draw_heatmap_grid(&plain, &dir.join("plain"), &[ImageFormat::Png]).unwrap()[0]);
+    assert_eq!(red(&plain), 0);
 }
 
 #[test]
