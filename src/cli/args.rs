@@ -91,7 +91,28 @@ pub enum Command {
         #[arg(long)]
         dry_run: bool,
     },
+    /// Robot descriptions.
+    #[command(subcommand)]
+    Robot(RobotCommand),
+    /// Run one closed-loop episode and report survival, velocity and contact statistics.
+    Episode(super::episode_cmd::EpisodeArgs),
     // Inspection commands (`robot inspect`, `episode`, `dataset inspect`) go here: add a variant
     // with its arguments and a module `src/cli/<command>.rs` with a `run(args, out)` function,
     // dispatched in `src/cli/mod.rs::execute`.
+}
+
+/// `gaitlab robot ...`.
+#[derive(Debug, Subcommand)]
+pub enum RobotCommand {
+    /// Masses, frames, foot positions and Jacobians at a configuration.
+    Inspect {
+        /// Robot folder or name under `robots/`.
+        dir: String,
+        /// Configuration: a full q or joint angles only, comma-separated (default: nominal).
+        #[arg(long, allow_hyphen_values = true)]
+        q: Option<String>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
 }

@@ -2,7 +2,10 @@
 //! to the same entry point.
 
 pub mod args;
+mod controllers;
+mod episode_cmd;
 pub mod pipeline;
+mod robot_cmd;
 
 use std::ffi::OsString;
 use std::io::Write;
@@ -32,6 +35,18 @@ pub enum CliError {
     /// Writing the output.
     #[error("writing output: {0}")]
     Output(#[from] std::io::Error),
+    /// A robot description or model.
+    #[error("{0}")]
+    Robot(#[from] crate::robot::RobotError),
+    /// The simulator.
+    #[error("{0}")]
+    Sim(#[from] crate::sim::SimError),
+    /// A figure or animation.
+    #[error("{0}")]
+    Plot(#[from] crate::plot::PlotError),
+    /// A bad command-line value (the message names the flag).
+    #[error("{0}")]
+    Input(String),
 }
 
 /// `gaitlab` / `cargo xtask`: runs the command in the process arguments with the registered
@@ -168,6 +183,10 @@ where
                 .collect();
             write!(out, "{}", engine::show::show(&shown, &store))?;
         }
+        Command::Robot(args::RobotCommand::Inspect { dir, q, json }) => {
+            robot_cmd::inspect_robot(&episode_cmd::robot_dir(&dir), q.as_deref(), json, out)?;
+        }
+        Command::Episode(a) => episode_cmd::episode(&a, out)?,
         Command::Gc {
             experiments,
             dry_run,

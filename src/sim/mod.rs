@@ -17,11 +17,13 @@ mod termination;
 mod world;
 
 pub use actuation::Actuation;
-pub use episode::{run_episode, state_vectors, Controller, EpisodeOptions, EpisodeOutcome, TraceSample};
+pub use episode::{
+    run_episode, state_vectors, Controller, EpisodeOptions, EpisodeOutcome, TraceSample,
+};
 pub use options::SimOptions;
 pub use push::Push;
 pub use simulator::Simulator;
-pub use stand::{PdHoldController, PdTrajectoryController};
+pub use stand::{standing_feedforward, PdHoldController, PdTrajectoryController};
 pub use state::RobotState;
 pub use termination::{TerminationLimits, TerminationReason};
 
