@@ -1,1 +1,3 @@
 //! Model-predictive experts: quadruped convex MPC and biped DCM stepper.
+
+pub mod quadruped;
