@@ -4,5 +4,6 @@
 
 pub mod foothold;
 pub mod plan;
+pub mod reference;
 pub mod srb_mpc;
 pub mod swing;

@@ -13,7 +13,7 @@
 //! Decision variables: `x_1 … x_N`, then for each knot `k = 0 … N−1` one 3-vector force per foot
 //! in stance at that knot — swing feet get no variables, so their force is zero by
 //! construction. Constraints: dynamics as equalities (`ZeroConeT`), per stance force the
-//! friction pyramid `|f_x|, |f_y| ≤ μ f_z` and `f_min ≤ f_z ≤ f_max` (`NonnegativeConeT`).
+//! friction pyramid `|f_x|, |f_y| ≤ μ f_z` and `f_min ≤ f_z ≤ f_max` (the lower bound only when `f_min > 0`) (`NonnegativeConeT`).
 //! Cost: `Σ_k (x_k − x_ref,k)ᵀ W (x_k − x_ref,k) + w_f Σ ‖f − f_ref‖²` with `f_ref` an even
 //! share of the weight over the stance feet, the last knot weighted by `terminal_factor`.
 //!
@@ -37,8 +37,15 @@ use super::foothold::GRAVITY;
 
 /// Number of QP states per knot (the 13th, gravity, is folded into the dynamics' affine term).
 pub const NX: usize = 12;
-/// Inequality rows per stance force (4 friction-pyramid faces, f_z bounds).
-const ROWS_PER_FORCE: usize = 6;
+/// Inequality rows per stance force: 4 friction-pyramid faces and `f_z ≤ f_max`, plus
+/// `f_z ≥ f_min` when `f_min > 0` (with `f_min = 0` the pyramid already implies `f_z ≥ 0`).
+fn rows_per_force(cfg: &SrbMpcConfig) -> usize {
+    if cfg.f_min > 0.0 {
+        6
+    } else {
+        5
+    }
+}
 /// Solvers kept at most; a full cache is cleared (only unusual schedules get there).
 const MAX_CACHED_PATTERNS: usize = 64;
 
@@ -331,6 +338,7 @@ fn emit_a(
     // inequalities
     let mut row = NX * n;
     let mu = cfg.mu;
+    let rows = rows_per_force(cfg);
     for k in 0..n {
         for slot in 0..knot_feet[k].len() {
             let col = force_col[k] + 3 * slot;
@@ -342,9 +350,11 @@ fn emit_a(
             put(row + 2, col + 2, -mu);
             put(row + 3, col + 1, -1.0);
             put(row + 3, col + 2, -mu);
-            put(row + 4, col + 2, -1.0);
-            put(row + 5, col + 2, 1.0);
-            row += ROWS_PER_FORCE;
+            put(row + 4, col + 2, 1.0);
+            if rows == 6 {
+                put(row + 5, col + 2, -1.0);
+            }
+            row += rows;
         }
     }
 }
@@ -505,7 +515,8 @@ impl SrbMpc {
         let n_var = col;
         let n_forces: usize = knot_feet.iter().map(Vec::len).sum();
         let n_eq = NX * n;
-        let n_row = n_eq + ROWS_PER_FORCE * n_forces;
+        let n_ineq = rows_per_force(cfg) * n_forces;
+        let n_row = n_eq + n_ineq;
 
         let mut trip: Vec<(usize, usize, f64)> = Vec::new();
         emit_a(
@@ -541,7 +552,7 @@ impl SrbMpc {
         fill_qb(cfg, input, psi, &knot_feet, &mut q, &mut b);
         let mut cones = vec![SupportedConeT::ZeroConeT(n_eq)];
         if n_forces > 0 {
-            cones.push(SupportedConeT::NonnegativeConeT(ROWS_PER_FORCE * n_forces));
+            cones.push(SupportedConeT::NonnegativeConeT(n_ineq));
         }
         let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, cfg.settings())
             .map_err(|e| MpcError::Setup(e.to_string()))?;
@@ -602,14 +613,17 @@ fn fill_qb(
     for j in 0..3 {
         b[3 + j] += dt * x0[9 + j];
     }
-    // inequalities: pyramid faces ≤ 0, −f_z ≤ −f_min, f_z ≤ f_max
+    // inequalities: pyramid faces ≤ 0, f_z ≤ f_max, −f_z ≤ −f_min
     let mut row = NX * n;
+    let rows = rows_per_force(cfg);
     for feet in knot_feet {
         for _ in feet {
             b[row..row + 4].fill(0.0);
-            b[row + 4] = -cfg.f_min;
-            b[row + 5] = cfg.f_max;
-            row += ROWS_PER_FORCE;
+            b[row + 4] = cfg.f_max;
+            if rows == 6 {
+                b[row + 5] = -cfg.f_min;
+            }
+            row += rows;
         }
     }
 }

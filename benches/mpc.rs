@@ -1,0 +1,114 @@
+//! MPC solve time over a trotting replanning sequence (median, p99), at 20 Hz and 50 Hz
+//! replanning. The SRB is rolled forward with the MPC's own prediction plus a small
+//! deterministic disturbance, so every solve sees a fresh state.
+//!
+//! Run: `cargo bench --bench mpc` (release profile).
+
+use std::time::Duration;
+
+use gaitlab::expert::quadruped::foothold::{plan_touchdowns, BaseMotion, FootholdConfig, VelocityCommand};
+use gaitlab::expert::quadruped::reference::reference_trajectory;
+use gaitlab::expert::quadruped::srb_mpc::{MpcInput, SrbMpc, SrbMpcConfig, SrbState};
+use gaitlab::gait::{horizon_schedule, AnchoredGait, Gait};
+use nalgebra::Vector3;
+
+struct Stats {
+    times: Vec<Duration>,
+    builds: Vec<Duration>,
+    iterations: Vec<u32>,
+    failures: usize,
+}
+
+fn run(cfg: SrbMpcConfig, replan_dt: f64, n_replans: usize, gait: Gait) -> Stats {
+    let mut mpc = SrbMpc::new(cfg.clone()).expect("config");
+    let fh = FootholdConfig::go2();
+    let tl = AnchoredGait::new(gait, 0.0, 0.0);
+    let cmd = VelocityCommand { vx: 0.4, vy: 0.1, yaw_rate: 0.2 };
+    let mut x = SrbState { pos: Vector3::new(0.0, 0.0, 0.3), ..Default::default() };
+    let mut stance_pos: Vec<Vector3<f64>> = fh.hip_offsets.iter().map(|h| Vector3::new(h.x, h.y, fh.ground_z)).collect();
+    let mut reference = Vec::new();
+    let mut feet = vec![Vector3::zeros(); cfg.horizon * 4];
+    let mut st = Stats { times: Vec::new(), builds: Vec::new(), iterations: Vec::new(), failures: 0 };
+    for r in 0..n_replans {
+        let t = r as f64 * replan_dt;
+        let sched = horizon_schedule(&tl, t, cfg.horizon, cfg.dt);
+        let base = BaseMotion { pos: x.pos, yaw: x.rpy.z, vel: x.vel };
+        let tds = plan_touchdowns(&fh, &tl, &base, &cmd, t, cfg.horizon as f64 * cfg.dt, 0.3);
+        for k in 0..cfg.horizon {
+            let tk = t + (k as f64 + 0.5) * cfg.dt;
+            for i in 0..4 {
+                feet[k * 4 + i] = tds[i].iter().filter(|td| td.time <= tk).last().map(|td| td.pos).unwrap_or(stance_pos[i]);
+            }
+        }
+        // feet touching down before the next replan land on their planned foothold
+        for i in 0..4 {
+            if let Some(td) = tds[i].iter().find(|td| td.time <= t + replan_dt) {
+                stance_pos[i] = td.pos;
+            }
+        }
+        reference_trajectory(&x, &cmd, 0.3, cfg.horizon, cfg.dt, &mut reference);
+        let input = MpcInput { x0: x, reference: &reference, schedule: &sched, foot_pos: &feet };
+        match mpc.solve(&input) {
+            Ok(sol) => {
+                if sol.built_solver {
+                    st.builds.push(sol.solve_time);
+                } else {
+                    st.times.push(sol.solve_time);
+                    st.iterations.push(sol.iterations);
+                }
+                // advance by the fraction of a knot that a replan period covers
+                let a = (replan_dt / cfg.dt).min(1.0);
+                let p = sol.predicted[0];
+                let lerp = |u: Vector3<f64>, v: Vector3<f64>| u + (v - u) * a;
+                let wobble = 0.02 * ((r as f64) * 0.7).sin();
+                x = SrbState {
+                    rpy: lerp(x.rpy, p.rpy) + Vector3::new(0.3 * wobble, -0.2 * wobble, 0.0),
+                    pos: lerp(x.pos, p.pos),
+                    omega: lerp(x.omega, p.omega) + Vector3::new(wobble, wobble, 0.0),
+                    vel: lerp(x.vel, p.vel) + Vector3::new(wobble, -wobble, 0.5 * wobble),
+                };
+            }
+            Err(_) => st.failures += 1,
+        }
+    }
+    st
+}
+
+fn pct(sorted: &[Duration], p: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let i = ((sorted.len() - 1) as f64 * p).round() as usize;
+    sorted[i].as_secs_f64() * 1e3
+}
+
+fn report(name: &str, mut st: Stats) {
+    st.times.sort();
+    st.builds.sort();
+    let it = st.iterations.iter().map(|&i| i as f64).sum::<f64>() / st.iterations.len().max(1) as f64;
+    println!(
+        "{name:<34} solves {:>5}  median {:.3} ms  p99 {:.3} ms  max {:.3} ms  iters {:.1}  | {} new patterns (median setup+solve {:.3} ms)  failures {}",
+        st.times.len(),
+        pct(&st.times, 0.5),
+        pct(&st.times, 0.99),
+        pct(&st.times, 1.0),
+        it,
+        st.builds.len(),
+        pct(&st.builds, 0.5),
+        st.failures
+    );
+}
+
+fn main() {
+    let n = 2000;
+    report("trot 20 Hz, tol 1e-4 (default)", run(SrbMpcConfig::go2(), 0.05, n, Gait::trot()));
+    report("trot 50 Hz, tol 1e-4 (default)", run(SrbMpcConfig::go2(), 0.02, n, Gait::trot()));
+    report("jump 20 Hz, tol 1e-4 (default)", run(SrbMpcConfig::go2(), 0.05, n, Gait::jump()));
+    let mut tight = SrbMpcConfig::go2();
+    tight.tolerance = 1e-8;
+    tight.max_iter = 200;
+    report("trot 20 Hz, tol 1e-8 (clarabel)", run(tight, 0.05, n, Gait::trot()));
+    let mut loose = SrbMpcConfig::go2();
+    loose.tolerance = 1e-3;
+    report("trot 20 Hz, tol 1e-3", run(loose, 0.05, n, Gait::trot()));
+}
