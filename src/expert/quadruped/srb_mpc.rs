@@ -2,7 +2,9 @@
 //!
 //! State `x = [Θ (roll, pitch, yaw), p (COM, world), ω (world), v (world), g]` — 13 entries, the
 //! gravity state constant. Dynamics linearised about the planned yaw `ψ_k` of each knot
-//! (small roll and pitch), forward Euler over knots of `dt`:
+//! (small roll and pitch), discretised over knots of `dt` with the force held constant over a
+//! knot (exact for this double integrator: `Θ` and `p` get the `½ dt²` acceleration terms, so
+//! the first knot's force already moves the pose, which keeps fast roll dynamics stable):
 //! ```text
 //! Θ̇ = Rz(ψ_k)ᵀ ω,   ṗ = v,   ω̇ = I_w,k⁻¹ Σ_i r_ik × f_ik,   v̇ = Σ_i f_ik / m + g
 //! ```
@@ -327,7 +329,14 @@ fn emit_a(
             let col = force_col[k] + 3 * slot;
             let r = input.foot_pos[k * nf + foot] - com;
             let m = iw_inv * r.cross_matrix();
+            // exact zero-order hold of the force over the knot: Θ and p also move by ½dt²·accel
+            let mt = rz.transpose() * m;
+            let h2 = 0.5 * dt * dt;
             for cj in 0..3 {
+                for ri in 0..3 {
+                    put(r0 + ri, col + cj, -h2 * mt[(ri, cj)]);
+                }
+                put(r0 + 3 + cj, col + cj, -h2 / cfg.mass);
                 for ri in 0..3 {
                     put(r0 + 6 + ri, col + cj, -dt * m[(ri, cj)]);
                 }
@@ -600,6 +609,7 @@ fn fill_qb(
     // dynamics: x_{k+1} − A_k x_k − B_k f_k = g dt (+ A_0 x_0 for k = 0)
     b[..NX * n].fill(0.0);
     for k in 0..n {
+        b[NX * k + 5] = -0.5 * GRAVITY * dt * dt;
         b[NX * k + 11] = -GRAVITY * dt;
     }
     let x0 = input.x0.to_array();
