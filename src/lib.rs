@@ -1,6 +1,7 @@
 //! gaitlab: learn multi-gait legged locomotion policies from MPC experts, declared as TOML
 //! experiments. See `ARCHITECTURE.md` for the map and its invariants.
 
+pub mod cli;
 pub mod config;
 pub mod dataset;
 pub mod engine;
@@ -11,6 +12,5 @@ pub mod goal;
 pub mod plot;
 pub mod policy;
 pub mod robot;
-// `sim` joins once the robot model lands (it builds on `robot::RobotDescription`).
-// pub mod sim;
+pub mod sim;
 pub mod stages;
