@@ -6,7 +6,9 @@
 
 use std::time::Duration;
 
-use gaitlab::expert::quadruped::foothold::{plan_touchdowns, BaseMotion, FootholdConfig, VelocityCommand};
+use gaitlab::expert::quadruped::foothold::{
+    plan_touchdowns, BaseMotion, FootholdConfig, VelocityCommand,
+};
 use gaitlab::expert::quadruped::reference::reference_trajectory;
 use gaitlab::expert::quadruped::srb_mpc::{MpcInput, SrbMpc, SrbMpcConfig, SrbState};
 use gaitlab::gait::{horizon_schedule, AnchoredGait, Gait};
@@ -23,21 +25,46 @@ fn run(cfg: SrbMpcConfig, replan_dt: f64, n_replans: usize, gait: Gait) -> Stats
     let mut mpc = SrbMpc::new(cfg.clone()).expect("config");
     let fh = FootholdConfig::go2();
     let tl = AnchoredGait::new(gait, 0.0, 0.0);
-    let cmd = VelocityCommand { vx: 0.4, vy: 0.1, yaw_rate: 0.2 };
-    let mut x = SrbState { pos: Vector3::new(0.0, 0.0, 0.3), ..Default::default() };
-    let mut stance_pos: Vec<Vector3<f64>> = fh.hip_offsets.iter().map(|h| Vector3::new(h.x, h.y, fh.ground_z)).collect();
+    let cmd = VelocityCommand {
+        vx: 0.4,
+        vy: 0.1,
+        yaw_rate: 0.2,
+    };
+    let mut x = SrbState {
+        pos: Vector3::new(0.0, 0.0, 0.3),
+        ..Default::default()
+    };
+    let mut stance_pos: Vec<Vector3<f64>> = fh
+        .hip_offsets
+        .iter()
+        .map(|h| Vector3::new(h.x, h.y, fh.ground_z))
+        .collect();
     let mut reference = Vec::new();
     let mut feet = vec![Vector3::zeros(); cfg.horizon * 4];
-    let mut st = Stats { times: Vec::new(), builds: Vec::new(), iterations: Vec::new(), failures: 0 };
+    let mut st = Stats {
+        times: Vec::new(),
+        builds: Vec::new(),
+        iterations: Vec::new(),
+        failures: 0,
+    };
     for r in 0..n_replans {
         let t = r as f64 * replan_dt;
         let sched = horizon_schedule(&tl, t, cfg.horizon, cfg.dt);
-        let base = BaseMotion { pos: x.pos, yaw: x.rpy.z, vel: x.vel };
+        let base = BaseMotion {
+            pos: x.pos,
+            yaw: x.rpy.z,
+            vel: x.vel,
+        };
         let tds = plan_touchdowns(&fh, &tl, &base, &cmd, t, cfg.horizon as f64 * cfg.dt, 0.3);
         for k in 0..cfg.horizon {
             let tk = t + (k as f64 + 0.5) * cfg.dt;
             for i in 0..4 {
-                feet[k * 4 + i] = tds[i].iter().filter(|td| td.time <= tk).last().map(|td| td.pos).unwrap_or(stance_pos[i]);
+                feet[k * 4 + i] = tds[i]
+                    .iter()
+                    .filter(|td| td.time <= tk)
+                    .last()
+                    .map(|td| td.pos)
+                    .unwrap_or(stance_pos[i]);
             }
         }
         // feet touching down before the next replan land on their planned foothold
@@ -47,7 +74,12 @@ fn run(cfg: SrbMpcConfig, replan_dt: f64, n_replans: usize, gait: Gait) -> Stats
             }
         }
         reference_trajectory(&x, &cmd, 0.3, cfg.horizon, cfg.dt, &mut reference);
-        let input = MpcInput { x0: x, reference: &reference, schedule: &sched, foot_pos: &feet };
+        let input = MpcInput {
+            x0: x,
+            reference: &reference,
+            schedule: &sched,
+            foot_pos: &feet,
+        };
         match mpc.solve(&input) {
             Ok(sol) => {
                 if sol.built_solver {
@@ -85,7 +117,8 @@ fn pct(sorted: &[Duration], p: f64) -> f64 {
 fn report(name: &str, mut st: Stats) {
     st.times.sort();
     st.builds.sort();
-    let it = st.iterations.iter().map(|&i| i as f64).sum::<f64>() / st.iterations.len().max(1) as f64;
+    let it =
+        st.iterations.iter().map(|&i| i as f64).sum::<f64>() / st.iterations.len().max(1) as f64;
     println!(
         "{name:<34} solves {:>5}  median {:.3} ms  p99 {:.3} ms  max {:.3} ms  iters {:.1}  | {} new patterns (median setup+solve {:.3} ms)  failures {}",
         st.times.len(),
@@ -101,13 +134,25 @@ fn report(name: &str, mut st: Stats) {
 
 fn main() {
     let n = 2000;
-    report("trot 20 Hz, tol 1e-4 (default)", run(SrbMpcConfig::go2(), 0.05, n, Gait::trot()));
-    report("trot 50 Hz, tol 1e-4 (default)", run(SrbMpcConfig::go2(), 0.02, n, Gait::trot()));
-    report("jump 20 Hz, tol 1e-4 (default)", run(SrbMpcConfig::go2(), 0.05, n, Gait::jump()));
+    report(
+        "trot 20 Hz, tol 1e-4 (default)",
+        run(SrbMpcConfig::go2(), 0.05, n, Gait::trot()),
+    );
+    report(
+        "trot 50 Hz, tol 1e-4 (default)",
+        run(SrbMpcConfig::go2(), 0.02, n, Gait::trot()),
+    );
+    report(
+        "jump 20 Hz, tol 1e-4 (default)",
+        run(SrbMpcConfig::go2(), 0.05, n, Gait::jump()),
+    );
     let mut tight = SrbMpcConfig::go2();
     tight.tolerance = 1e-8;
     tight.max_iter = 200;
-    report("trot 20 Hz, tol 1e-8 (clarabel)", run(tight, 0.05, n, Gait::trot()));
+    report(
+        "trot 20 Hz, tol 1e-8 (clarabel)",
+        run(tight, 0.05, n, Gait::trot()),
+    );
     let mut loose = SrbMpcConfig::go2();
     loose.tolerance = 1e-3;
     report("trot 20 Hz, tol 1e-3", run(loose, 0.05, n, Gait::trot()));

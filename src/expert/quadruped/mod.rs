@@ -1,9 +1,14 @@
 //! Go2 expert: gait schedule -> footholds -> single-rigid-body convex MPC -> 1 kHz whole-body
 //! torques. Pure-math parts (footholds, MPC, swing splines, published plan) have no robot-model
-//! dependency.
+//! dependency; `whole_body`, `controller` and `grid` need the robot model and simulator.
 
+pub mod controller;
 pub mod foothold;
+pub mod grid;
 pub mod plan;
 pub mod reference;
 pub mod srb_mpc;
 pub mod swing;
+pub mod whole_body;
+
+pub use controller::{ExpertConfig, ExpertError, MpcStats, QuadrupedMpcExpert};

@@ -8,9 +8,20 @@ use super::srb_mpc::SrbState;
 /// Writes the references of knots 1 … n into `out`: COM moving under the command from its
 /// current position (exact arc), height `z_ref`, level roll and pitch, yaw advancing at the
 /// commanded rate, commanded linear and angular velocity.
-pub fn reference_trajectory(x0: &SrbState, cmd: &VelocityCommand, z_ref: f64, n: usize, dt: f64, out: &mut Vec<SrbState>) {
+pub fn reference_trajectory(
+    x0: &SrbState,
+    cmd: &VelocityCommand,
+    z_ref: f64,
+    n: usize,
+    dt: f64,
+    out: &mut Vec<SrbState>,
+) {
     out.clear();
-    let base = BaseMotion { pos: x0.pos, yaw: x0.rpy.z, vel: x0.vel };
+    let base = BaseMotion {
+        pos: x0.pos,
+        yaw: x0.rpy.z,
+        vel: x0.vel,
+    };
     for k in 1..=n {
         let t = k as f64 * dt;
         let (p, yaw) = predict_base(&base, cmd, t);

@@ -1,0 +1,439 @@
+//! `QuadrupedMpcExpert`: the Go2 expert as a `sim::Controller`.
+//!
+//! Every control tick (1 kHz): gait switches that are due are handed to the scheduler; at the
+//! replanning rate the contact plan (footholds of the upcoming touchdowns) and the MPC forces
+//! are recomputed; then each foot gets a stance force (the MPC force of the current knot) or a
+//! swing-spline target, and the whole-body layer turns those into joint torques.
+
+use std::sync::Arc;
+
+use nalgebra::{Isometry3, Translation3, Vector2, Vector3};
+use thiserror::Error;
+
+use crate::gait::{horizon_schedule, ContactTimeline, Gait, GaitError, GaitScheduler};
+use crate::robot::{
+    center_of_mass, center_of_mass_velocity, forward_kinematics, RobotData, RobotDescription,
+    RobotModel,
+};
+use crate::sim::{Controller, RobotState};
+
+use super::foothold::{
+    plan_touchdowns, BaseMotion, FootholdConfig, PlannedTouchdown, VelocityCommand,
+};
+use super::plan::ContactPlan;
+use super::reference::reference_trajectory;
+use super::srb_mpc::{MpcError, MpcInput, SrbMpc, SrbMpcConfig, SrbState};
+use super::swing::SwingTrajectory;
+use super::whole_body::{FootTask, WholeBody, WholeBodyGains};
+
+/// Errors building the expert.
+#[derive(Debug, Error)]
+pub enum ExpertError {
+    /// The MPC configuration is invalid.
+    #[error(transparent)]
+    Mpc(#[from] MpcError),
+    /// A gait is invalid or does not fit the robot.
+    #[error(transparent)]
+    Gait(#[from] GaitError),
+    /// The robot does not fit the expert.
+    #[error("robot `{robot}`: {msg}")]
+    Robot { robot: String, msg: String },
+    /// A setting is out of range.
+    #[error("expert config `{key}`: {msg}")]
+    Config { key: &'static str, msg: String },
+}
+
+/// Fraction of the nominal-pose composite inertia the MPC uses. The legs are torque-controlled,
+/// not welded to the trunk, so the trunk answers a ground-force torque like a body of much less
+/// than the composite inertia; with the full composite inertia the 20 Hz loop over-corrects
+/// roll and diverges within 1 s standing, at 0.4 stand, trot and jump are stable (measured).
+pub const TRUNK_INERTIA_SCALE: f64 = 0.4;
+
+/// Expert parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExpertConfig {
+    /// MPC parameters (mass and inertia filled from the robot by [`ExpertConfig::for_robot`]).
+    pub mpc: SrbMpcConfig,
+    /// Foothold heuristic parameters.
+    pub foothold: FootholdConfig,
+    /// Whole-body gains.
+    pub gains: WholeBodyGains,
+    /// Replanning rate (Hz), 20–50.
+    pub replan_hz: f64,
+    /// Base height reference (m, base frame origin above flat ground).
+    pub base_height: f64,
+    /// Contact switches per foot in the published plan.
+    pub plan_switches: usize,
+    /// Time reported for switches beyond the plan (s).
+    pub time_cap: f64,
+}
+
+impl ExpertConfig {
+    /// Defaults for a robot: SRB mass and inertia (scaled by [`TRUNK_INERTIA_SCALE`]) from the
+    /// model at its nominal pose, hip
+    /// projections from the nominal foot positions, ground height = foot radius.
+    pub fn for_robot(desc: &RobotDescription) -> Result<Self, ExpertError> {
+        let model = &desc.model;
+        let mut data = model.new_data();
+        let q = desc.nominal_q();
+        forward_kinematics(model, &mut data, &q);
+        let com = center_of_mass(model, &mut data, &q);
+        let mut inertia = nalgebra::Matrix3::zeros();
+        for (i, link) in model.links().iter().enumerate() {
+            let pose = data.body_placement(i);
+            let r = pose.rotation.to_rotation_matrix();
+            let c = pose.transform_point(&link.com.into()).coords - com;
+            inertia += r.matrix() * link.inertia * r.matrix().transpose()
+                + link.mass
+                    * (nalgebra::Matrix3::identity() * c.norm_squared() - c * c.transpose());
+        }
+        let base = Vector3::new(q[0], q[1], q[2]);
+        let hip_offsets = desc
+            .foot_frames
+            .iter()
+            .map(|&f| {
+                let p = data.frame_position(f) - base;
+                Vector2::new(p.x, p.y)
+            })
+            .collect();
+        let mut mpc = SrbMpcConfig::go2();
+        mpc.mass = model.total_mass();
+        mpc.inertia = inertia * TRUNK_INERTIA_SCALE;
+        mpc.mu = (desc.friction * 0.85).min(mpc.mu);
+        let mut foothold = FootholdConfig::go2();
+        foothold.hip_offsets = hip_offsets;
+        foothold.ground_z = desc.foot_radius;
+        Ok(Self {
+            mpc,
+            foothold,
+            gains: WholeBodyGains::default(),
+            replan_hz: 20.0,
+            base_height: 0.30,
+            plan_switches: 1,
+            time_cap: 0.5,
+        })
+    }
+}
+
+/// MPC solve-time statistics of an expert run.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct MpcStats {
+    /// Number of solves.
+    pub solves: usize,
+    /// Solves that failed (the previous forces were kept).
+    pub failures: usize,
+    /// Median solve time (ms).
+    pub median_ms: f64,
+    /// 99th percentile solve time (ms).
+    pub p99_ms: f64,
+    /// Longest solve (ms).
+    pub max_ms: f64,
+}
+
+/// The Go2 convex-MPC expert.
+pub struct QuadrupedMpcExpert {
+    desc: Arc<RobotDescription>,
+    model: Arc<RobotModel>,
+    data: RobotData,
+    cfg: ExpertConfig,
+    initial_gait: Gait,
+    scheduler: GaitScheduler,
+    pending: Vec<(f64, Gait)>,
+    cmd: VelocityCommand,
+    mpc: SrbMpc,
+    whole_body: WholeBody,
+    com_offset_z: f64,
+    next_replan: f64,
+    t_plan: f64,
+    forces: Vec<Vector3<f64>>,
+    touchdowns: Vec<Vec<PlannedTouchdown>>,
+    plan: Option<ContactPlan>,
+    swing: Vec<Option<SwingTrajectory>>,
+    tasks: Vec<FootTask>,
+    reference: Vec<SrbState>,
+    knot_feet: Vec<Vector3<f64>>,
+    solve_ms: Vec<f64>,
+    failures: usize,
+    started: bool,
+}
+
+impl QuadrupedMpcExpert {
+    /// An expert for `desc` running `gait` at command `cmd`.
+    pub fn new(
+        desc: Arc<RobotDescription>,
+        cfg: ExpertConfig,
+        gait: Gait,
+        cmd: VelocityCommand,
+    ) -> Result<Self, ExpertError> {
+        let nf = desc.foot_frames.len();
+        if gait.n_feet() != nf {
+            return Err(ExpertError::Gait(GaitError::FootCountMismatch {
+                name: gait.name.clone(),
+                expected: nf,
+                got: gait.n_feet(),
+            }));
+        }
+        if cfg.foothold.hip_offsets.len() != nf {
+            return Err(ExpertError::Robot {
+                robot: desc.name.clone(),
+                msg: format!(
+                    "{} hip offsets for {nf} feet",
+                    cfg.foothold.hip_offsets.len()
+                ),
+            });
+        }
+        if !(cfg.replan_hz > 0.0 && cfg.replan_hz <= 1000.0) {
+            return Err(ExpertError::Config {
+                key: "replan_hz",
+                msg: format!("must be in (0, 1000], got {}", cfg.replan_hz),
+            });
+        }
+        let model = desc.model.clone();
+        let mut data = model.new_data();
+        let q = desc.nominal_q();
+        let com = center_of_mass(&model, &mut data, &q);
+        let whole_body = WholeBody::new(&model, &desc.foot_frames, &desc.torque_limits);
+        let mpc = SrbMpc::new(cfg.mpc.clone())?;
+        let n = cfg.mpc.horizon;
+        Ok(Self {
+            com_offset_z: com.z - q[2],
+            scheduler: GaitScheduler::new(gait.clone(), 0.0, 0.0),
+            initial_gait: gait,
+            pending: Vec::new(),
+            cmd,
+            mpc,
+            whole_body,
+            next_replan: 0.0,
+            t_plan: 0.0,
+            forces: vec![Vector3::zeros(); n * nf],
+            touchdowns: vec![Vec::new(); nf],
+            plan: None,
+            swing: vec![None; nf],
+            tasks: Vec::with_capacity(nf),
+            reference: Vec::with_capacity(n),
+            knot_feet: vec![Vector3::zeros(); n * nf],
+            solve_ms: Vec::new(),
+            failures: 0,
+            started: false,
+            desc,
+            model,
+            data,
+            cfg,
+        })
+    }
+
+    /// Sets the commanded velocity (heading frame).
+    pub fn set_command(&mut self, cmd: VelocityCommand) {
+        self.cmd = cmd;
+    }
+
+    /// The commanded velocity.
+    pub fn command(&self) -> VelocityCommand {
+        self.cmd
+    }
+
+    /// Requests a gait switch at episode time `t` (applied by the scheduler's rule).
+    pub fn schedule_switch(&mut self, t: f64, gait: Gait) -> Result<(), ExpertError> {
+        if gait.n_feet() != self.desc.foot_frames.len() {
+            return Err(ExpertError::Gait(GaitError::FootCountMismatch {
+                name: gait.name.clone(),
+                expected: self.desc.foot_frames.len(),
+                got: gait.n_feet(),
+            }));
+        }
+        self.pending.push((t, gait));
+        self.pending.sort_by(|a, b| a.0.total_cmp(&b.0));
+        Ok(())
+    }
+
+    /// The latest published contact plan (after the first tick).
+    pub fn plan(&self) -> Option<&ContactPlan> {
+        self.plan.as_ref()
+    }
+
+    /// The gait scheduler.
+    pub fn scheduler(&self) -> &GaitScheduler {
+        &self.scheduler
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &ExpertConfig {
+        &self.cfg
+    }
+
+    /// MPC solve-time statistics so far.
+    pub fn mpc_stats(&self) -> MpcStats {
+        let mut t = self.solve_ms.clone();
+        t.sort_by(f64::total_cmp);
+        let pick = |p: f64| {
+            if t.is_empty() {
+                0.0
+            } else {
+                t[((t.len() - 1) as f64 * p).round() as usize]
+            }
+        };
+        MpcStats {
+            solves: t.len(),
+            failures: self.failures,
+            median_ms: pick(0.5),
+            p99_ms: pick(0.99),
+            max_ms: pick(1.0),
+        }
+    }
+
+    fn replan(&mut self, state: &RobotState) {
+        let t = state.t;
+        let cfg = &self.cfg;
+        let n = cfg.mpc.horizon;
+        let dt = cfg.mpc.dt;
+        let nf = self.desc.foot_frames.len();
+        let com = center_of_mass(&self.model, &mut self.data, &state.q);
+        let com_vel = center_of_mass_velocity(&self.model, &mut self.data, &state.q, &state.v);
+        let rpy = state.base_rpy();
+        let x0 = SrbState {
+            rpy,
+            pos: com,
+            omega: state.base_angular_velocity_world(),
+            vel: com_vel,
+        };
+        let base_pos = state.base_position();
+        let base = BaseMotion {
+            pos: base_pos,
+            yaw: rpy.z,
+            vel: state.base_linear_velocity_world(),
+        };
+        let horizon_t = n as f64 * dt;
+        self.touchdowns = plan_touchdowns(
+            &cfg.foothold,
+            &self.scheduler,
+            &base,
+            &self.cmd,
+            t,
+            horizon_t,
+            cfg.time_cap,
+        );
+        let iso = Isometry3::from_parts(Translation3::from(base_pos), state.base_orientation());
+        self.plan = Some(ContactPlan::build(
+            &self.scheduler,
+            t,
+            cfg.plan_switches.max(1),
+            iso,
+            &state.foot_pos,
+            &self.touchdowns,
+            cfg.time_cap,
+        ));
+        let sched = horizon_schedule(&self.scheduler, t, n, dt);
+        for k in 0..n {
+            let tk = t + (k as f64 + 0.5) * dt;
+            for i in 0..nf {
+                let p = self.touchdowns[i]
+                    .iter()
+                    .filter(|td| td.time <= tk)
+                    .last()
+                    .map(|td| td.pos)
+                    .unwrap_or(state.foot_pos[i]);
+                self.knot_feet[k * nf + i] = p;
+            }
+        }
+        reference_trajectory(
+            &x0,
+            &self.cmd,
+            cfg.base_height + self.com_offset_z,
+            n,
+            dt,
+            &mut self.reference,
+        );
+        let input = MpcInput {
+            x0,
+            reference: &self.reference,
+            schedule: &sched,
+            foot_pos: &self.knot_feet,
+        };
+        match self.mpc.solve(&input) {
+            Ok(sol) => {
+                self.forces.copy_from_slice(&sol.forces);
+                self.t_plan = t;
+                if self.solve_ms.len() < 1_000_000 {
+                    self.solve_ms.push(sol.solve_time.as_secs_f64() * 1e3);
+                }
+            }
+            Err(_) => self.failures += 1,
+        }
+        // retarget swing feet to the new footholds
+        for i in 0..nf {
+            if let (Some(tr), Some(td)) = (self.swing[i].as_mut(), self.touchdowns[i].first()) {
+                tr.end = td.pos;
+            }
+        }
+    }
+}
+
+impl Controller for QuadrupedMpcExpert {
+    fn reset(&mut self, state: &RobotState) {
+        self.scheduler = GaitScheduler::new(self.initial_gait.clone(), state.t, 0.0);
+        self.next_replan = state.t;
+        self.swing.iter_mut().for_each(|s| *s = None);
+        self.started = true;
+    }
+
+    fn act(&mut self, state: &RobotState, command: &mut [f64]) -> Result<(), String> {
+        if !self.started {
+            self.reset(state);
+        }
+        let t = state.t;
+        while self.pending.first().is_some_and(|(tr, _)| *tr <= t + 1e-9) {
+            let (tr, g) = self.pending.remove(0);
+            self.scheduler
+                .request_switch(tr.max(t), g)
+                .map_err(|e| e.to_string())?;
+        }
+        if t + 1e-9 >= self.next_replan {
+            self.replan(state);
+            let period = 1.0 / self.cfg.replan_hz;
+            self.next_replan += period;
+            if self.next_replan <= t {
+                self.next_replan = t + period;
+            }
+        }
+        let nf = self.desc.foot_frames.len();
+        let n = self.cfg.mpc.horizon;
+        let k = (((t - self.t_plan) / self.cfg.mpc.dt).floor().max(0.0) as usize).min(n - 1);
+        self.tasks.clear();
+        for i in 0..nf {
+            if self.scheduler.in_stance(i, t) {
+                self.swing[i] = None;
+                self.tasks.push(FootTask::Stance(self.forces[k * nf + i]));
+            } else {
+                if self.swing[i].is_none() {
+                    let td = self
+                        .scheduler
+                        .next_switch(i, t)
+                        .map(|s| s.time)
+                        .unwrap_or(t + self.cfg.time_cap);
+                    let end = self.touchdowns[i]
+                        .iter()
+                        .find(|p| p.time > t)
+                        .map(|p| p.pos)
+                        .unwrap_or(state.foot_pos[i]);
+                    let h = self.scheduler.swing_height(t);
+                    self.swing[i] =
+                        Some(SwingTrajectory::new(state.foot_pos[i], end, t, td - t, h));
+                }
+                let s = self.swing[i]
+                    .map(|tr| tr.sample(t))
+                    .ok_or("swing trajectory")?;
+                self.tasks.push(FootTask::Swing(s));
+            }
+        }
+        self.whole_body.torques(
+            &self.model,
+            &mut self.data,
+            &state.q,
+            &state.v,
+            &self.tasks,
+            &self.cfg.gains,
+            command,
+        );
+        Ok(())
+    }
+}

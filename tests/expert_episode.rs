@@ -1,0 +1,110 @@
+//! Closed-loop Go2 expert episodes in the simulator: stand, trot forward, jump, switch.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use gaitlab::expert::quadruped::foothold::VelocityCommand;
+use gaitlab::expert::quadruped::grid::{run_expert_episode, ExpertEpisode, ExpertEpisodeResult};
+use gaitlab::expert::quadruped::ExpertConfig;
+use gaitlab::gait::Gait;
+use gaitlab::robot::RobotDescription;
+use gaitlab::sim::SimOptions;
+
+fn go2() -> Arc<RobotDescription> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/go2");
+    Arc::new(RobotDescription::load(&dir).expect("robots/go2 loads"))
+}
+
+fn episode(
+    gait: Gait,
+    vx: f64,
+    vy: f64,
+    seconds: f64,
+    switches: Vec<(f64, Gait)>,
+) -> ExpertEpisodeResult {
+    let desc = go2();
+    let cfg = ExpertConfig::for_robot(&desc).unwrap();
+    let ep = ExpertEpisode {
+        gait,
+        cmd: VelocityCommand {
+            vx,
+            vy,
+            yaw_rate: 0.0,
+        },
+        seconds,
+        switches,
+        pushes: Vec::new(),
+    };
+    run_expert_episode(&desc, &cfg, &SimOptions::default(), &ep).unwrap()
+}
+
+#[test]
+fn stand_holds() {
+    let r = episode(Gait::stand(4), 0.0, 0.0, 1.0, Vec::new());
+    assert!(r.survived, "{r:?}");
+    assert!(r.velocity_error < 0.05);
+}
+
+#[test]
+fn trot_walks_forward() {
+    let r = episode(Gait::trot(), 0.3, 0.0, 2.0, Vec::new());
+    assert!(r.survived, "{r:?}");
+    assert!((r.mean_velocity[0] - 0.3).abs() < 0.1, "{r:?}");
+}
+
+#[test]
+fn jump_survives() {
+    let r = episode(Gait::jump(), 0.0, 0.0, 2.0, Vec::new());
+    assert!(r.survived, "{r:?}");
+    assert!(r.velocity_error < 0.1, "{r:?}");
+}
+
+#[test]
+fn trot_jump_trot_switches_survive() {
+    let r = episode(
+        Gait::trot(),
+        0.2,
+        0.0,
+        3.0,
+        vec![(0.93, Gait::jump()), (2.07, Gait::trot())],
+    );
+    assert!(r.survived, "{r:?}");
+    assert!(r.mean_velocity[0] > 0.05, "{r:?}");
+}
+
+#[test]
+fn published_plan_matches_the_contact_goal_layout() {
+    use gaitlab::expert::quadruped::plan::feature_len;
+    use gaitlab::expert::quadruped::QuadrupedMpcExpert;
+    use gaitlab::sim::{Controller, Simulator};
+    let desc = go2();
+    let cfg = ExpertConfig::for_robot(&desc).unwrap();
+    let mut sim = Simulator::new(desc.clone(), SimOptions::default()).unwrap();
+    let mut ex = QuadrupedMpcExpert::new(
+        desc.clone(),
+        cfg,
+        Gait::trot(),
+        VelocityCommand {
+            vx: 0.3,
+            vy: 0.0,
+            yaw_rate: 0.0,
+        },
+    )
+    .unwrap();
+    let mut cmd = vec![0.0; desc.model.n_joints()];
+    ex.reset(sim.state());
+    for _ in 0..120 {
+        ex.act(sim.state(), &mut cmd).unwrap();
+        sim.step(&cmd).unwrap();
+    }
+    let plan = ex.plan().expect("plan after the first tick");
+    let f = plan.to_features(1);
+    assert_eq!(f.len(), feature_len(4, 1));
+    // at t ≈ 0.1 s of a trot FL/RR are in stance (next: lift-off), FR/RL in swing (touchdown)
+    assert_eq!(&f[12..16], &[0.0, 1.0, 1.0, 0.0]);
+    // FR touchdown target in base frame: front right, on the ground below the base
+    assert!(f[3] > 0.1 && f[4] < -0.05 && f[5] < -0.2, "{:?}", &f[3..6]);
+    assert!(f[16..20].iter().all(|&t| (0.0..=0.5).contains(&t)));
+    let stats = ex.mpc_stats();
+    assert!(stats.solves >= 2 && stats.failures == 0, "{stats:?}");
+}
