@@ -147,7 +147,7 @@ fn default_mu() -> f64 {
     0.6
 }
 fn default_swing_height() -> f64 {
-    0.08
+    0.055
 }
 
 impl Default for ExpertSection {
@@ -168,37 +168,37 @@ impl Default for ExpertSection {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ExpertWeights {
-    /// Base orientation (roll, pitch, yaw) weights (default `[25, 25, 10]`).
+    /// Base orientation (roll, pitch, yaw) weights (default `[40, 40, 10]`, tuned on Go2).
     #[serde(default = "default_w_ori")]
     pub orientation: [f64; 3],
-    /// Base position (x, y, z) weights (default `[0, 0, 50]`).
+    /// Base COM position (x, y, z) weights (default `[5, 5, 200]`).
     #[serde(default = "default_w_pos")]
     pub position: [f64; 3],
-    /// Base angular velocity weights (default `[1, 1, 1]`).
+    /// Base angular velocity weights (default `[0.5, 0.5, 2]`).
     #[serde(default = "default_w_ones")]
     pub angular_velocity: [f64; 3],
-    /// Base linear velocity weights (default `[5, 5, 1]`).
+    /// Base linear velocity weights (default `[20, 20, 5]`).
     #[serde(default = "default_w_linvel")]
     pub linear_velocity: [f64; 3],
-    /// Ground-force regularisation weight (default 1e-5).
+    /// Ground-force regularisation weight (default 1e-4).
     #[serde(default = "default_w_force")]
     pub force: f64,
 }
 
 fn default_w_ori() -> [f64; 3] {
-    [25.0, 25.0, 10.0]
+    [40.0, 40.0, 10.0]
 }
 fn default_w_pos() -> [f64; 3] {
-    [0.0, 0.0, 50.0]
+    [5.0, 5.0, 200.0]
 }
 fn default_w_ones() -> [f64; 3] {
-    [1.0, 1.0, 1.0]
+    [0.5, 0.5, 2.0]
 }
 fn default_w_linvel() -> [f64; 3] {
-    [5.0, 5.0, 1.0]
+    [20.0, 20.0, 5.0]
 }
 fn default_w_force() -> f64 {
-    1e-5
+    1e-4
 }
 
 impl Default for ExpertWeights {

@@ -1,3 +1,8 @@
 //! Model-predictive experts: quadruped convex MPC and biped DCM stepper.
 
+mod build;
+mod interface;
 pub mod quadruped;
+
+pub use build::{build_expert, build_planner, quadruped_config, quadruped_gait_for, BuildError};
+pub use interface::Expert;

@@ -2,10 +2,12 @@
 //! torques. Pure-math parts (footholds, MPC, swing splines, published plan) have no robot-model
 //! dependency; `whole_body`, `controller` and `grid` need the robot model and simulator.
 
+mod as_expert;
 pub mod controller;
 pub mod foothold;
 pub mod grid;
 pub mod plan;
+pub mod planner;
 pub mod reference;
 pub mod srb_mpc;
 pub mod swing;

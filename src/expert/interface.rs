@@ -1,0 +1,20 @@
+//! What data collection needs from any expert, quadruped or biped: a controller that takes a
+//! velocity command and gait switches and publishes the contact plan the goal blocks read.
+
+use crate::goal::FootSwitch;
+use crate::sim::{Controller, RobotState};
+
+/// An expert demonstrator: a [`Controller`] steered by velocity and gait that publishes its plan.
+pub trait Expert: Controller {
+    /// Sets the commanded (vx, vy, yaw rate) in the heading frame.
+    fn set_command(&mut self, command: [f64; 3]);
+    /// Requests a switch to the named gait at time `t` (applied by the expert's switching rule).
+    fn request_gait(&mut self, t: f64, gait: &str) -> Result<(), String>;
+    /// The next `k` contact switches of every foot as planned at the last control tick, with
+    /// targets in the *current* base frame and times relative to `state.t`.
+    fn goal_switches(&self, state: &RobotState, k: usize, out: &mut Vec<Vec<FootSwitch>>);
+    /// The gait running at time `t` and its phase in [0, 1).
+    fn gait_phase(&self, t: f64) -> (&str, f64);
+    /// Solver statistics for reports.
+    fn stats(&self) -> serde_json::Value;
+}
