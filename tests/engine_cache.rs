@@ -12,6 +12,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use gaitlab::config::Resolved;
+use gaitlab::engine::lock::KeyLock;
 use gaitlab::engine::plan::explain;
 use gaitlab::engine::{
     Experiment, Outcome, Pipeline, RunOptions, Stage, StageContext, StageError, StageInstance,
@@ -496,7 +497,9 @@ fn stale_scratch_is_removed_at_start() {
 }
 
 /// The child half of the process tests: runs the experiment named by the environment.
+/// Ignored in normal runs; the process tests start it with `--ignored --exact child_entry`.
 #[test]
+#[ignore = "child-process entry point of the process tests"]
 fn child_entry() {
     let Ok(file) = std::env::var(CHILD) else {
         return;
@@ -519,12 +522,18 @@ fn child_entry() {
 
 fn child(env: &Env, extra: &[(&str, String)]) -> Command {
     let mut c = Command::new(std::env::current_exe().unwrap());
-    c.args(["--exact", "child_entry", "--nocapture", "--test-threads=1"])
-        .env(CHILD, env.path("exp.toml"))
-        .env("TEST_RESULTS", env.path("results"))
-        .env("TEST_COUNTER", env.counter())
-        .stdout(Stdio::null())
-        .stderr(Stdio::null());
+    c.args([
+        "--ignored",
+        "--exact",
+        "child_entry",
+        "--nocapture",
+        "--test-threads=1",
+    ])
+    .env(CHILD, env.path("exp.toml"))
+    .env("TEST_RESULTS", env.path("results"))
+    .env("TEST_COUNTER", env.counter())
+    .stdout(Stdio::null())
+    .stderr(Stdio::null());
     for (k, v) in extra {
         c.env(k, v);
     }
@@ -729,4 +738,90 @@ fn cli_commands_diff_why_show_gc() {
     .unwrap_err();
     assert!(err.contains("bad --set"), "{err}");
     assert!(cli(&env, &["frobnicate"], &counter).is_err());
+}
+
+#[test]
+fn a_locked_key_waits_while_other_keys_proceed() {
+    let env = Env::new();
+    let exp = env.load("exp.toml", &[]);
+    let store = env.store();
+    let held = exp.graph.get("train/con/seed0").unwrap().key.clone();
+    let other = exp.graph.get("eval/vel_gait/seed0/g").unwrap().key.clone();
+    let (lock, waited) = KeyLock::acquire(&store.lock_path("train", &held)).unwrap();
+    assert!(!waited);
+    std::thread::scope(|s| {
+        let run = s.spawn(|| exp.run(&store, &quiet()).unwrap());
+        let t0 = Instant::now();
+        while !store.is_committed("eval", &other) {
+            assert!(
+                t0.elapsed() < Duration::from_secs(20),
+                "an unrelated key was blocked"
+            );
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        assert!(
+            !store.is_committed("train", &held),
+            "the locked key must wait"
+        );
+        drop(lock);
+        let r = run.join().unwrap();
+        assert_eq!((r.ran(), r.failed()), (6, 0), "{:?}", r.outcomes);
+    });
+}
+
+struct Bare(&'static [&'static str]);
+
+impl Stage for Bare {
+    fn name(&self) -> &str {
+        "bare"
+    }
+    fn version(&self) -> u32 {
+        1
+    }
+    fn params(&self) -> serde_json::Value {
+        serde_json::json!({})
+    }
+    fn modules(&self) -> Vec<String> {
+        self.0.iter().map(|m| m.to_string()).collect()
+    }
+    fn run(&self, _: &StageContext<'_>, _: &Path) -> Result<Summary, StageError> {
+        Ok(Summary::default())
+    }
+}
+
+#[test]
+fn invalid_graphs_and_empty_pipelines_are_errors() {
+    use gaitlab::engine::Graph;
+    let err = |v: Vec<StageInstance>| {
+        Graph::new(v)
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default()
+    };
+    let e = err(vec![
+        StageInstance::new("a", Bare(&[])),
+        StageInstance::new("a", Bare(&[])),
+    ]);
+    assert!(e.contains("two stages have the id `a`"), "{e}");
+    let e = err(vec![StageInstance::new("a", Bare(&[])).after("zz")]);
+    assert!(e.contains("`a` depends on `zz`"), "{e}");
+    let e = err(vec![
+        StageInstance::new("a", Bare(&[])).after("b"),
+        StageInstance::new("b", Bare(&[])).after("a"),
+    ]);
+    assert!(e.contains("dependency cycle among a, b"), "{e}");
+    let e = err(vec![StageInstance::new("a", Bare(&["no_such_module"]))]);
+    assert!(e.contains("depends on `src/no_such_module`"), "{e}");
+    let g = Graph::new(vec![
+        StageInstance::new("b", Bare(&["config"])).after("a"),
+        StageInstance::new("a", Bare(&["engine"])),
+    ])
+    .unwrap();
+    let ids: Vec<&str> = g.nodes().iter().map(|n| n.id()).collect();
+    assert_eq!(ids, ["a", "b"], "topological order");
+    assert!(g.select("c").is_err());
+    let env = Env::new();
+    let resolved = gaitlab::config::load(&env.path("exp.toml"), &[]).unwrap();
+    let e = Pipeline::new().build(&resolved).err().unwrap().to_string();
+    assert!(e.contains("no stages registered"), "{e}");
 }
