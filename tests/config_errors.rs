@@ -323,3 +323,12 @@ fn missing_experiment_file() {
     let (_, t) = c.error(&c.dir.path().join("nope.toml"), &[]);
     assert!(t.contains("nope.toml") && t.contains("not found"), "{t}");
 }
+
+#[test]
+fn goal_names_must_be_identifiers() {
+    let c = Case::new();
+    let f = c.file("a.toml", &format!("{HEAD}[goals]\n\"a.b\" = \"con\"\n"));
+    let (_, t) = c.error(&f, &[]);
+    // A dotted name cannot be followed key by key; the error points at its table.
+    assert!(t.contains("goal name") && t.contains("a.toml:3:"), "{t}");
+}

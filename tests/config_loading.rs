@@ -126,5 +126,17 @@ fn eval_sweeps_expand_inclusively_and_subset_mirrors_the_config() {
     assert_eq!(s["goals"]["con"]["blocks"], serde_json::json!(["contact"]));
     assert_eq!(s["eval"]["0"]["name"], serde_json::json!("in_dist"));
     assert!(s.get("no").is_none());
+    let by_name = r.subset(&["eval.in_dist.vx"]);
+    assert_eq!(
+        by_name["eval"]["in_dist"]["vx"]["step"],
+        serde_json::json!(0.1)
+    );
+    let step = r.provenance.get("eval.in_dist.vx.step");
+    assert_eq!(
+        (step.line, step.to_string().contains("base.toml:22")),
+        (Some(22), true),
+        "{step:?}"
+    );
+    assert_eq!(r.provenance.get("eval.0.vx.step"), step);
     assert!(s.get("rollout").is_none());
 }

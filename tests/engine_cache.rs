@@ -118,10 +118,10 @@ fn pipeline(counter: &Path) -> Pipeline {
         .stage("eval", move |r: &Resolved, made: &[StageInstance]| {
             let mut v = Vec::new();
             for t in made.iter().filter(|i| i.stage.name() == "train") {
-                for (gi, grid) in r.config.eval.iter().enumerate() {
+                for grid in &r.config.eval {
                     let s = TestStage {
                         name: "eval",
-                        params: r.subset(&[&format!("eval.{gi}")]),
+                        params: r.subset(&[&format!("eval.{}", grid.name)]),
                         modules: &["eval", "sim"],
                         counter: c3.clone(),
                     };
@@ -289,7 +289,7 @@ fn eval_key_change_reruns_only_eval_and_later() {
     assert!(
         e.reasons
             .iter()
-            .any(|r| r.starts_with("eval.0.vx.step changed (") && r.contains("exp.toml:17)")),
+            .any(|r| r.starts_with("eval.g.vx.step changed (") && r.contains("exp.toml:17)")),
         "{plan}"
     );
     assert_eq!(

@@ -34,7 +34,9 @@ pub struct Resolved {
 impl Resolved {
     /// The sub-tree of the resolved configuration made of the given dotted paths
     /// (`["network", "train.lr", "goals.con"]`), in the same nesting as the config, so that a
-    /// change inside it can be named by its config key. Paths that do not exist are left out.
+    /// change inside it can be named by its config key. An element of an array of tables is
+    /// selected by index or by its `name` (`eval.in_dist`; prefer the name, so reordering grids
+    /// does not change keys). Paths that do not exist are left out.
     pub fn subset(&self, paths: &[&str]) -> serde_json::Value {
         let mut out = serde_json::Value::Object(serde_json::Map::new());
         for p in paths {
@@ -53,7 +55,12 @@ fn lookup<'a>(v: &'a serde_json::Value, segs: &[&str]) -> Option<&'a serde_json:
     for s in segs {
         cur = match cur {
             serde_json::Value::Object(m) => m.get(*s)?,
-            serde_json::Value::Array(a) => a.get(s.parse::<usize>().ok()?)?,
+            serde_json::Value::Array(a) => match s.parse::<usize>() {
+                Ok(i) => a.get(i)?,
+                Err(_) => a
+                    .iter()
+                    .find(|x| x.get("name").and_then(|n| n.as_str()) == Some(*s))?,
+            },
             _ => return None,
         };
     }
@@ -515,8 +522,34 @@ impl Ctx<'_> {
             FValue::Array(_, items) if items.iter().any(|i| matches!(i, FValue::Dict(..))) => {
                 for (i, child) in items.iter().enumerate() {
                     path.push(i.to_string());
-                    self.record(child, path, out);
+                    let mut sub = BTreeMap::new();
+                    self.record(child, path, &mut sub);
                     path.pop();
+                    // Named elements (`[[eval]] name = "g"`) are also reachable as `eval.g.*`.
+                    if let Some(name) = child.find_ref("name").and_then(|n| n.as_str()) {
+                        let by_index = format!(
+                            "{}.",
+                            path.iter()
+                                .chain([&i.to_string()])
+                                .cloned()
+                                .collect::<Vec<_>>()
+                                .join(".")
+                        );
+                        let by_name = format!(
+                            "{}.",
+                            path.iter()
+                                .chain([&name.to_string()])
+                                .cloned()
+                                .collect::<Vec<_>>()
+                                .join(".")
+                        );
+                        for (k, loc) in &sub {
+                            if let Some(rest) = k.strip_prefix(&by_index) {
+                                out.insert(format!("{by_name}{rest}"), loc.clone());
+                            }
+                        }
+                    }
+                    out.extend(sub);
                 }
             }
             _ => {

@@ -124,7 +124,14 @@ impl Validate for Config {
         {
             let mut g = c.at("goals");
             for (name, spec) in &self.goals {
-                spec.validate(&mut g.at(name));
+                let mut gc = g.at(name);
+                gc.check(
+                    is_identifier(name),
+                    "",
+                    "a goal name of letters, digits, `_` or `-`",
+                    format!("{name:?}"),
+                );
+                spec.validate(&mut gc);
             }
         }
         self.network.validate(&mut c.at("network"));

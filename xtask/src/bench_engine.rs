@@ -85,8 +85,8 @@ fn pipeline() -> Pipeline {
         .stage("eval", |r: &Resolved, made: &[StageInstance]| {
             let mut v = Vec::new();
             for t in made.iter().filter(|i| i.stage.name() == "train") {
-                for (gi, grid) in r.config.eval.iter().enumerate() {
-                    let params = r.subset(&[&format!("eval.{gi}")]);
+                for grid in &r.config.eval {
+                    let params = r.subset(&[&format!("eval.{}", grid.name)]);
                     let id = format!("eval/{}/{}", t.id.trim_start_matches("train/"), grid.name);
                     v.push(
                         StageInstance::new(
