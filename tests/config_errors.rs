@@ -332,3 +332,34 @@ fn goal_names_must_be_identifiers() {
     // A dotted name cannot be followed key by key; the error points at its table.
     assert!(t.contains("goal name") && t.contains("a.toml:3:"), "{t}");
 }
+
+#[test]
+fn non_ascii_source_and_bad_utf8_do_not_panic() {
+    let c = Case::new();
+    let f = c.file(
+        "a.toml",
+        "[experiment]\nname = \"é\"\ndescription = \"très\" ü\n",
+    );
+    let (_, t) = c.error(&f, &[]);
+    assert!(t.contains("a.toml:3:"), "{t}");
+    let p = c.dir.path().join("b.toml");
+    std::fs::write(&p, [0x5b, 0xff, 0xfe, 0x5d]).unwrap();
+    let (_, t) = c.error(&p, &[]);
+    assert!(t.contains("b.toml"), "{t}");
+}
+
+#[test]
+fn grid_too_large_is_rejected_before_expansion() {
+    let c = Case::new();
+    let f = c.file(
+        "a.toml",
+        &format!("{HEAD}[[eval]]\nname = \"g\"\nvy = {{ from = 0.0, to = 1e9, step = 1e-9 }}\n"),
+    );
+    let (e, t) = c.error(&f, &[]);
+    assert_eq!(
+        e.diagnostics[0].key.as_deref(),
+        Some("eval.0.vy.step"),
+        "{t}"
+    );
+    assert!(t.contains("a.toml:5:"), "{t}");
+}

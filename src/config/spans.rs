@@ -106,7 +106,14 @@ impl SourceFile {
 
 /// Converts a byte span of `text` into a line/column location with the line's text.
 pub fn location_in(path: &Path, text: &str, span: Range<usize>) -> Location {
-    let start = span.start.min(text.len());
+    let mut start = span.start.min(text.len());
+    while !text.is_char_boundary(start) {
+        start -= 1;
+    }
+    let mut end = span.end.min(text.len()).max(start);
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
     let line_start = text[..start].rfind('\n').map(|i| i + 1).unwrap_or(0);
     let line_end = text[start..]
         .find('\n')
@@ -117,7 +124,7 @@ pub fn location_in(path: &Path, text: &str, span: Range<usize>) -> Location {
     let source_line = text[line_start..line_end]
         .trim_end_matches('\r')
         .to_string();
-    let width = text[start..span.end.clamp(start, line_end)]
+    let width = text[start..end.clamp(start, line_end)]
         .chars()
         .count()
         .max(1);

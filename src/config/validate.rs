@@ -364,6 +364,15 @@ impl Validate for Sweep {
             Sweep::Range { from, to, step } => {
                 c.positive("step", *step);
                 c.check(from <= to, "to", format!("a value >= from ({from})"), to);
+                if *step > 0.0 && from <= to {
+                    let n = (to - from) / step;
+                    c.check(
+                        n <= 1e6,
+                        "step",
+                        "at most a million grid points",
+                        format!("{:.0} points", n + 1.0),
+                    );
+                }
             }
         }
     }
