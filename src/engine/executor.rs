@@ -317,7 +317,15 @@ fn execute_inner(shared: &Shared<'_>, node: &Node, force: bool) -> Result<Outcom
         return Ok(Outcome::Cached);
     }
     let (_lock, waited) = KeyLock::acquire(&store.lock_path(stage, key))?;
-    if waited && !force && store.is_committed(stage, key) {
+    if waited {
+        tracing::info!(
+            instance = node.id(),
+            "waited for a concurrent run of the same key"
+        );
+    }
+    // Re-check under the lock: another run may have committed between the check above and
+    // taking the lock, with or without this run having to wait.
+    if !force && store.is_committed(stage, key) {
         record(shared, node)?;
         return Ok(Outcome::Reused);
     }
