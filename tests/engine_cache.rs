@@ -520,6 +520,32 @@ fn child_entry() {
     }
 }
 
+/// A child process that is killed when dropped (so a failing test never leaves one behind).
+struct Child(std::process::Child);
+
+impl Child {
+    fn wait_ok(&mut self, limit: Duration) -> bool {
+        let t0 = Instant::now();
+        loop {
+            if let Some(status) = self.0.try_wait().unwrap() {
+                return status.success();
+            }
+            assert!(
+                t0.elapsed() < limit,
+                "child process did not finish in {limit:?}"
+            );
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+}
+
+impl Drop for Child {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
 fn child(env: &Env, extra: &[(&str, String)]) -> Command {
     let mut c = Command::new(std::env::current_exe().unwrap());
     c.args([
@@ -544,15 +570,17 @@ fn child(env: &Env, extra: &[(&str, String)]) -> Command {
 fn sigkill_mid_stage_then_rerun_completes_without_reusing_partial_output() {
     let env = Env::new();
     let marker = env.path("started");
-    let mut c = child(
-        &env,
-        &[
-            ("TEST_SLOW_STAGE", "train/con/seed0".into()),
-            ("TEST_MARKER", marker.display().to_string()),
-        ],
-    )
-    .spawn()
-    .unwrap();
+    let mut c = Child(
+        child(
+            &env,
+            &[
+                ("TEST_SLOW_STAGE", "train/con/seed0".into()),
+                ("TEST_MARKER", marker.display().to_string()),
+            ],
+        )
+        .spawn()
+        .unwrap(),
+    );
     let t0 = Instant::now();
     while !marker.exists() {
         assert!(
@@ -561,8 +589,8 @@ fn sigkill_mid_stage_then_rerun_completes_without_reusing_partial_output() {
         );
         std::thread::sleep(Duration::from_millis(20));
     }
-    c.kill().unwrap(); // SIGKILL
-    c.wait().unwrap();
+    c.0.kill().unwrap(); // SIGKILL
+    c.0.wait().unwrap();
 
     let exp = env.load("exp.toml", &[]);
     let key = exp.graph.get("train/con/seed0").unwrap().key.clone();
@@ -624,10 +652,10 @@ fn two_concurrent_runs_both_succeed_with_identical_outputs_and_each_key_once() {
         .spawn()
         .unwrap()
     };
-    let mut a = spawn("a.json");
-    let mut b = spawn("b.json");
-    assert!(a.wait().unwrap().success());
-    assert!(b.wait().unwrap().success());
+    let mut a = Child(spawn("a.json"));
+    let mut b = Child(spawn("b.json"));
+    assert!(a.wait_ok(Duration::from_secs(60)));
+    assert!(b.wait_ok(Duration::from_secs(60)));
     let da = fs::read_to_string(env.path("a.json")).unwrap();
     let db = fs::read_to_string(env.path("b.json")).unwrap();
     assert_eq!(da, db);
