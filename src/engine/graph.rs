@@ -49,6 +49,17 @@ impl Graph {
                     inst.id
                 )));
             }
+            let name = inst.stage.name();
+            let safe = !name.is_empty()
+                && name
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+            if !safe || name == "index" {
+                return Err(EngineError::Graph(format!(
+                    "stage name `{name}` of `{}` must be letters, digits, `_` or `-`, and not `index`",
+                    inst.id
+                )));
+            }
             if pos.insert(inst.id.clone(), i).is_some() {
                 return Err(EngineError::Graph(format!(
                     "two stages have the id `{}`",
