@@ -22,6 +22,11 @@ fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
     };
     for e in entries.flatten() {
         let p = e.path();
+        let name = e.file_name().to_string_lossy().into_owned();
+        // Editor swap and backup files are not source.
+        if name.starts_with('.') || name.ends_with('~') {
+            continue;
+        }
         if p.is_dir() {
             walk(&p, out);
         } else {
