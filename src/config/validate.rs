@@ -124,7 +124,14 @@ impl Validate for Config {
         {
             let mut g = c.at("goals");
             for (name, spec) in &self.goals {
-                spec.validate(&mut g.at(name));
+                let mut gc = g.at(name);
+                gc.check(
+                    is_identifier(name),
+                    "",
+                    "a goal name of letters, digits, `_` or `-`",
+                    format!("{name:?}"),
+                );
+                spec.validate(&mut gc);
             }
         }
         self.network.validate(&mut c.at("network"));
@@ -357,6 +364,15 @@ impl Validate for Sweep {
             Sweep::Range { from, to, step } => {
                 c.positive("step", *step);
                 c.check(from <= to, "to", format!("a value >= from ({from})"), to);
+                if *step > 0.0 && from <= to {
+                    let n = (to - from) / step;
+                    c.check(
+                        n <= 1e6,
+                        "step",
+                        "at most a million grid points",
+                        format!("{:.0} points", n + 1.0),
+                    );
+                }
             }
         }
     }
