@@ -1,0 +1,305 @@
+//! Behaviour-cloning training: loss decrease, accuracy on a known smooth map, determinism,
+//! split by rollout, early stopping and input validation.
+
+use gaitlab::policy::*;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::collections::BTreeSet;
+
+/// Smooth target map of 4 inputs to 3 outputs, used as the "expert".
+fn smooth_map(x: &[f64]) -> [f64; 3] {
+    [
+        (1.5 * x[0]).sin() + 0.5 * x[1].cos(),
+        (x[2] * x[3]).sin() - 0.3 * x[0],
+        (x[1] + 0.5 * x[2]).cos() * 2.0 + 1.0,
+    ]
+}
+
+/// Rollouts are random walks in input space (neighbouring rows are correlated, as in real
+/// rollouts); column 4 is a binary flag, column 5 a constant offset feature.
+fn synthetic(rollouts: usize, rows_per_rollout: usize, seed: u64) -> BcDataset {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let (mut x, mut y, mut id) = (Vec::new(), Vec::new(), Vec::new());
+    for r in 0..rollouts {
+        let mut s: Vec<f64> = (0..4).map(|_| rng.gen_range(-1.0..1.0)).collect();
+        for _ in 0..rows_per_rollout {
+            for v in s.iter_mut() {
+                *v = (*v + rng.gen_range(-0.3..0.3)).clamp(-1.0, 1.0);
+            }
+            let flag = if s[0] > 0.0 { 1.0 } else { 0.0 };
+            x.extend_from_slice(&s);
+            x.push(flag);
+            x.push(10.0);
+            y.extend_from_slice(&smooth_map(&s));
+            // Non-contiguous ids to make sure nothing assumes 0..n.
+            id.push(1000 + 7 * r as u64);
+        }
+    }
+    BcDataset::new(x, 6, y, 3, id).unwrap()
+}
+
+fn layouts() -> (InputLayout, OutputLayout) {
+    let input = InputLayout::new(vec![
+        FeatureGroup::normalised("state", 4),
+        FeatureGroup::raw("flag", 1),
+        FeatureGroup::normalised("offset", 1),
+    ])
+    .unwrap();
+    let output =
+        OutputLayout::new(vec!["a".into(), "b".into(), "c".into()], ActionKind::Torque).unwrap();
+    (input, output)
+}
+
+fn quiet(epochs: usize, seed: u64) -> TrainConfig {
+    TrainConfig {
+        epochs,
+        seed,
+        show_progress: false,
+        ..TrainConfig::default()
+    }
+}
+
+#[test]
+fn loss_decreases_on_a_small_dataset() {
+    let data = synthetic(12, 40, 1);
+    let (input, output) = layouts();
+    let net = NetworkConfig {
+        hidden: vec![32, 32],
+    };
+    let cfg = TrainConfig {
+        batch_size: 32,
+        ..quiet(15, 3)
+    };
+    let out = train(&data, &input, &output, &net, &cfg).unwrap();
+    assert_eq!(out.curve.len(), 15);
+    let first = out.curve[0];
+    let last = out.curve[14];
+    assert!(
+        last.train_loss < 0.5 * first.train_loss,
+        "train loss {} -> {}",
+        first.train_loss,
+        last.train_loss
+    );
+    let (v0, v1) = (first.val_loss.unwrap(), last.val_loss.unwrap());
+    assert!(v1 < v0, "validation loss {v0} -> {v1}");
+    assert!(out.curve.windows(2).all(|w| w[1].seconds >= w[0].seconds));
+    assert_eq!(out.checkpoint.metadata.epochs_run, 15);
+    assert!(!out.checkpoint.metadata.stopped_early);
+}
+
+/// Stated bound: on held-out rollouts of the smooth map (target std 0.3-0.7 per output), the trained
+/// network's RMS error in physical units is below 0.03.
+#[test]
+fn smooth_map_validation_error_is_below_bound() {
+    let data = synthetic(40, 100, 2);
+    let (input, output) = layouts();
+    let net = NetworkConfig {
+        hidden: vec![64, 64],
+    };
+    let cfg = TrainConfig {
+        batch_size: 64,
+        loss: LossKind::Mse,
+        learning_rate: 2e-3,
+        ..quiet(40, 5)
+    };
+    let out = train(&data, &input, &output, &net, &cfg).unwrap();
+    assert!(!out.split.val_rows.is_empty());
+    let mut policy = Policy::new(&out.checkpoint);
+    let mut action = [0.0; 3];
+    let mut sq = 0.0;
+    for &r in &out.split.val_rows {
+        policy.act(data.input_row(r), &mut action);
+        sq += action
+            .iter()
+            .zip(data.target_row(r))
+            .map(|(p, t)| (p - t).powi(2))
+            .sum::<f64>();
+    }
+    let rmse = (sq / (3 * out.split.val_rows.len()) as f64).sqrt();
+    eprintln!("smooth map: validation RMSE {rmse:.4}");
+    assert!(rmse < 0.03, "validation RMSE {rmse}");
+}
+
+#[test]
+fn same_seed_gives_identical_weights_at_any_thread_count() {
+    let data = synthetic(8, 40, 4);
+    let (input, output) = layouts();
+    let net = NetworkConfig {
+        hidden: vec![48, 40],
+    };
+    let cfg = TrainConfig {
+        batch_size: 50,
+        weight_decay: 1e-4,
+        ..quiet(3, 11)
+    };
+    let a = train(&data, &input, &output, &net, &cfg).unwrap();
+    let b = train(&data, &input, &output, &net, &cfg).unwrap();
+    let c = train(
+        &data,
+        &input,
+        &output,
+        &net,
+        &TrainConfig {
+            threads: 2,
+            ..cfg.clone()
+        },
+    )
+    .unwrap();
+    assert_eq!(a.checkpoint.weights, b.checkpoint.weights);
+    assert_eq!(a.checkpoint.weights, c.checkpoint.weights);
+    assert_eq!(a.split, b.split);
+    let losses = |o: &TrainingOutcome| o.curve.iter().map(|r| r.train_loss).collect::<Vec<_>>();
+    assert_eq!(losses(&a), losses(&b));
+    let d = train(
+        &data,
+        &input,
+        &output,
+        &net,
+        &TrainConfig { seed: 12, ..cfg },
+    )
+    .unwrap();
+    assert_ne!(a.checkpoint.weights, d.checkpoint.weights);
+}
+
+#[test]
+fn split_by_rollout_never_puts_a_rollout_on_both_sides() {
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    // Interleaved rows of 23 rollouts with scattered ids.
+    let ids: Vec<u64> = (0..2000)
+        .map(|_| rng.gen_range(0..23u64) * 13 + 5)
+        .collect();
+    let distinct: BTreeSet<u64> = ids.iter().copied().collect();
+    for (fraction, seed) in [(0.1, 0), (0.25, 1), (0.5, 2), (0.9, 3), (0.01, 4)] {
+        let s = split_by_rollout(&ids, fraction, seed).unwrap();
+        let train: BTreeSet<u64> = s.train_rows.iter().map(|&r| ids[r]).collect();
+        let val: BTreeSet<u64> = s.val_rows.iter().map(|&r| ids[r]).collect();
+        assert!(train.is_disjoint(&val), "fraction {fraction}");
+        assert_eq!(train.len() + val.len(), distinct.len());
+        assert_eq!(s.train_rows.len() + s.val_rows.len(), ids.len());
+        assert_eq!(train.into_iter().collect::<Vec<_>>(), s.train_rollouts);
+        assert_eq!(val.into_iter().collect::<Vec<_>>(), s.val_rollouts);
+        let expected = ((fraction * 23.0_f64).round() as usize).clamp(1, 22);
+        assert_eq!(s.val_rollouts.len(), expected, "fraction {fraction}");
+        assert_eq!(s, split_by_rollout(&ids, fraction, seed).unwrap());
+    }
+    let a = split_by_rollout(&ids, 0.3, 100).unwrap();
+    let b = split_by_rollout(&ids, 0.3, 101).unwrap();
+    assert_ne!(
+        a.val_rollouts, b.val_rollouts,
+        "different seeds should pick different rollouts"
+    );
+    let none = split_by_rollout(&ids, 0.0, 0).unwrap();
+    assert!(none.val_rows.is_empty());
+    assert!(matches!(
+        split_by_rollout(&[4, 4, 4], 0.2, 0),
+        Err(PolicyError::Dataset(_))
+    ));
+}
+
+#[test]
+fn early_stopping_keeps_the_best_validation_weights() {
+    // Validation rollouts carry targets unrelated to their inputs: validation stops improving
+    // early while training keeps fitting.
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let (mut x, mut y, mut id) = (Vec::new(), Vec::new(), Vec::new());
+    for r in 0..10u64 {
+        for _ in 0..60 {
+            let v: f64 = rng.gen_range(-1.0..1.0);
+            x.push(v);
+            y.push(rng.gen_range(-1.0..1.0) + v);
+            id.push(r);
+        }
+    }
+    let data = BcDataset::new(x, 1, y, 1, id).unwrap();
+    let input = InputLayout::new(vec![FeatureGroup::normalised("x", 1)]).unwrap();
+    let output = OutputLayout::new(vec!["u".into()], ActionKind::Pd).unwrap();
+    let net = NetworkConfig {
+        hidden: vec![128, 128],
+    };
+    let cfg = TrainConfig {
+        patience: Some(3),
+        batch_size: 16,
+        learning_rate: 1e-2,
+        validation_fraction: 0.3,
+        ..quiet(200, 2)
+    };
+    let out = train(&data, &input, &output, &net, &cfg).unwrap();
+    let meta = &out.checkpoint.metadata;
+    assert!(meta.stopped_early, "ran {} epochs", meta.epochs_run);
+    assert!(meta.epochs_run < 200);
+    let best = meta.best_epoch.unwrap();
+    assert_eq!(best + 3, meta.epochs_run);
+    let best_loss = meta.best_val_loss.unwrap();
+    let curve_min = out
+        .curve
+        .iter()
+        .filter_map(|r| r.val_loss)
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(best_loss, curve_min);
+    // The returned weights are the best epoch's: recompute its L1 validation loss.
+    let mut policy = Policy::new(&out.checkpoint);
+    let tn = &out.checkpoint.target_normaliser;
+    let mut u = [0.0];
+    let mut sum = 0.0;
+    for &r in &out.split.val_rows {
+        policy.act(data.input_row(r), &mut u);
+        sum += (tn.normalise_one(0, u[0]) - tn.normalise_one(0, data.target_row(r)[0])).abs();
+    }
+    let recomputed = sum / out.split.val_rows.len() as f64;
+    assert!(
+        (recomputed - best_loss).abs() < 1e-4,
+        "{recomputed} vs {best_loss}"
+    );
+}
+
+#[test]
+fn bad_inputs_give_errors_not_panics() {
+    let data = synthetic(4, 10, 0);
+    let (input, output) = layouts();
+    let net = NetworkConfig::default();
+    let err = train(
+        &data,
+        &input,
+        &output,
+        &net,
+        &TrainConfig {
+            batch_size: 0,
+            ..quiet(1, 0)
+        },
+    );
+    assert!(
+        matches!(err, Err(PolicyError::InvalidConfig { ref key, .. }) if key == "train.batch_size")
+    );
+    let narrow = InputLayout::new(vec![FeatureGroup::normalised("state", 5)]).unwrap();
+    assert!(matches!(
+        train(&data, &narrow, &output, &net, &quiet(1, 0)),
+        Err(PolicyError::Layout(_))
+    ));
+    let no_val = TrainConfig {
+        patience: Some(2),
+        validation_fraction: 0.0,
+        ..quiet(1, 0)
+    };
+    assert!(matches!(
+        train(&data, &input, &output, &net, &no_val),
+        Err(PolicyError::InvalidConfig { .. })
+    ));
+    let zero_width = NetworkConfig {
+        hidden: vec![16, 0],
+    };
+    assert!(matches!(
+        train(&data, &input, &output, &zero_width, &quiet(1, 0)),
+        Err(PolicyError::InvalidConfig { .. })
+    ));
+    let nan = BcDataset::new(vec![0.0, f64::NAN], 1, vec![0.0, 0.0], 1, vec![0, 1]);
+    assert!(matches!(nan, Err(PolicyError::Dataset(ref m)) if m.contains("row 1")));
+    let short = BcDataset::new(vec![0.0; 5], 2, vec![0.0; 3], 1, vec![0, 1, 2]);
+    assert!(matches!(
+        short,
+        Err(PolicyError::Dimension {
+            expected: 6,
+            got: 5,
+            ..
+        })
+    ));
+}
