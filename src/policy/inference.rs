@@ -2,7 +2,7 @@
 //!
 //! dfdx needs ~44 µs per single-row call, too slow for a 1 kHz loop. Here every buffer is
 //! allocated once in [`Policy::new`]; a call normalises the observation, runs the dense layers
-//! with hand-unrolled dot products (AVX2 when the CPU has it, checked once) and maps the output
+//! with hand-unrolled dot products (AVX2/FMA intrinsics when the CPU has them, checked once) and maps the output
 //! back to physical units.
 
 use std::path::Path;
@@ -16,6 +16,7 @@ use super::weights::MlpWeights;
 /// Lanes of one partial-sum vector; eight f32 fill an AVX register.
 const LANES: usize = 8;
 
+#[derive(Clone)]
 struct Dense {
     inputs: usize,
     outputs: usize,
@@ -24,6 +25,9 @@ struct Dense {
 }
 
 /// A trained policy ready for closed-loop use: `act` allocates nothing.
+///
+/// Clone one per thread for parallel episodes (each clone owns its scratch buffers).
+#[derive(Clone)]
 pub struct Policy {
     layers: Vec<Dense>,
     input_layout: InputLayout,
@@ -69,6 +73,11 @@ impl Policy {
     /// Number of actions it writes.
     pub fn output_width(&self) -> usize {
         self.layers[self.layers.len() - 1].outputs
+    }
+
+    /// Uses the portable kernel even where AVX2/FMA is available (for cross-checks).
+    pub fn use_portable_kernel(&mut self) {
+        self.avx2 = false;
     }
 
     /// Meaning of each observation slot.
@@ -195,7 +204,7 @@ fn dense_layers(weights: &MlpWeights) -> Vec<Dense> {
 fn detect_avx2() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
-        std::arch::is_x86_feature_detected!("avx2")
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
@@ -206,7 +215,7 @@ fn detect_avx2() -> bool {
 fn dense(layer: &Dense, x: &[f32], y: &mut [f32], relu: bool, avx2: bool) {
     #[cfg(target_arch = "x86_64")]
     if avx2 {
-        // SAFETY: `avx2` is true only when the running CPU reported AVX2 support.
+        // SAFETY: `avx2` is true only when the running CPU reported AVX2 and FMA.
         unsafe { dense_avx2(layer, x, y, relu) };
         return;
     }
@@ -214,15 +223,87 @@ fn dense(layer: &Dense, x: &[f32], y: &mut [f32], relu: bool, avx2: bool) {
     dense_portable(layer, x, y, relu);
 }
 
+/// AVX2/FMA version of [`dense_portable`]: four output rows share each 8-wide load of `x`,
+/// two chunks per iteration keep eight FMA chains in flight.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "avx2,fma")]
 unsafe fn dense_avx2(layer: &Dense, x: &[f32], y: &mut [f32], relu: bool) {
-    dense_portable(layer, x, y, relu);
+    use std::arch::x86_64::*;
+
+    #[inline(always)]
+    unsafe fn hsum256(v: __m256) -> f32 {
+        let lo = _mm256_castps256_ps128(v);
+        let hi = _mm256_extractf128_ps::<1>(v);
+        let s = _mm_add_ps(lo, hi);
+        let s = _mm_add_ps(s, _mm_movehl_ps(s, s));
+        let s = _mm_add_ss(s, _mm_shuffle_ps::<0b01>(s, s));
+        _mm_cvtss_f32(s)
+    }
+
+    let n = layer.inputs;
+    debug_assert_eq!(x.len(), n);
+    debug_assert_eq!(y.len(), layer.outputs);
+    let body16 = n - n % 16;
+    let body8 = n - n % 8;
+    let xp = x.as_ptr();
+    let wp = layer.weight.as_ptr();
+    let mut o = 0;
+    // SAFETY (all pointer reads below): row `o + r` spans `weight[(o + r) * n..(o + r + 1) * n]`,
+    // which exists because o + r < outputs and weight.len() == outputs * n; column offsets
+    // stay below `body8 <= n`, and `x` has n elements.
+    while o + 4 <= layer.outputs {
+        let rows = [
+            wp.add(o * n),
+            wp.add((o + 1) * n),
+            wp.add((o + 2) * n),
+            wp.add((o + 3) * n),
+        ];
+        let mut a = [_mm256_setzero_ps(); 4];
+        let mut b = [_mm256_setzero_ps(); 4];
+        let mut c = 0;
+        while c < body16 {
+            let x0 = _mm256_loadu_ps(xp.add(c));
+            let x1 = _mm256_loadu_ps(xp.add(c + 8));
+            for r in 0..4 {
+                a[r] = _mm256_fmadd_ps(_mm256_loadu_ps(rows[r].add(c)), x0, a[r]);
+                b[r] = _mm256_fmadd_ps(_mm256_loadu_ps(rows[r].add(c + 8)), x1, b[r]);
+            }
+            c += 16;
+        }
+        if c < body8 {
+            let x0 = _mm256_loadu_ps(xp.add(c));
+            for r in 0..4 {
+                a[r] = _mm256_fmadd_ps(_mm256_loadu_ps(rows[r].add(c)), x0, a[r]);
+            }
+        }
+        for r in 0..4 {
+            let mut v = hsum256(_mm256_add_ps(a[r], b[r]));
+            for j in body8..n {
+                v += *rows[r].add(j) * x[j];
+            }
+            y[o + r] = finish(v + layer.bias[o + r], relu);
+        }
+        o += 4;
+    }
+    while o < layer.outputs {
+        let row = wp.add(o * n);
+        let mut a = _mm256_setzero_ps();
+        let mut c = 0;
+        while c < body8 {
+            a = _mm256_fmadd_ps(_mm256_loadu_ps(row.add(c)), _mm256_loadu_ps(xp.add(c)), a);
+            c += 8;
+        }
+        let mut v = hsum256(a);
+        for j in body8..n {
+            v += *row.add(j) * x[j];
+        }
+        y[o] = finish(v + layer.bias[o], relu);
+        o += 1;
+    }
 }
 
 /// `y = W x + b` (then ReLU), four output rows at a time so each loaded chunk of `x` feeds four
 /// independent accumulators. The summation order is fixed, so results are reproducible.
-#[inline(always)]
 fn dense_portable(layer: &Dense, x: &[f32], y: &mut [f32], relu: bool) {
     let n = layer.inputs;
     let body = n - n % LANES;
