@@ -126,19 +126,23 @@ fn own_forward_matches_dfdx_within_1e_5() {
             metadata(),
         )
         .unwrap();
-        let mut policy = Policy::new(&ckpt);
-        let mut y = vec![0.0f32; output];
-        let mut worst = 0.0f32;
-        for r in 0..rows {
-            policy.network_forward(&x[r * input..(r + 1) * input], &mut y);
-            for (a, b) in y.iter().zip(&reference[r * output..(r + 1) * output]) {
-                worst = worst.max((a - b).abs() / b.abs().max(1.0));
+        let mut fast = Policy::new(&ckpt);
+        let mut portable = Policy::new(&ckpt);
+        portable.use_portable_kernel();
+        for policy in [&mut fast, &mut portable] {
+            let mut y = vec![0.0f32; output];
+            let mut worst = 0.0f32;
+            for r in 0..rows {
+                policy.network_forward(&x[r * input..(r + 1) * input], &mut y);
+                for (a, b) in y.iter().zip(&reference[r * output..(r + 1) * output]) {
+                    worst = worst.max((a - b).abs() / b.abs().max(1.0));
+                }
             }
+            assert!(
+                worst < 1e-5,
+                "{input}-{hidden:?}-{output}: max deviation {worst}"
+            );
         }
-        assert!(
-            worst < 1e-5,
-            "{input}-{hidden:?}-{output}: max deviation {worst}"
-        );
         assert!(
             reference.iter().any(|v| v.abs() > 1e-3),
             "degenerate reference"
@@ -162,11 +166,11 @@ fn act_applies_both_normalisers() {
     let net = dfdx_forward(&ckpt.weights, &z, 1).unwrap();
     let mut action = vec![0.0; 12];
     policy.act(&obs, &mut action);
-    for j in 0..12 {
+    for (j, (&u, &n)) in action.iter().zip(&net).enumerate() {
         let expected =
-            net[j] as f64 * ckpt.target_normaliser.std()[j] + ckpt.target_normaliser.mean()[j];
+            n as f64 * ckpt.target_normaliser.std()[j] + ckpt.target_normaliser.mean()[j];
         assert!(
-            (action[j] - expected).abs() < 1e-4 * expected.abs().max(1.0),
+            (u - expected).abs() < 1e-4 * expected.abs().max(1.0),
             "action {j}"
         );
     }

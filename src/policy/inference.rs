@@ -227,6 +227,7 @@ fn dense(layer: &Dense, x: &[f32], y: &mut [f32], relu: bool, avx2: bool) {
 /// two chunks per iteration keep eight FMA chains in flight.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
+#[allow(clippy::needless_range_loop)] // index loops over the four row accumulators are the kernel's shape
 unsafe fn dense_avx2(layer: &Dense, x: &[f32], y: &mut [f32], relu: bool) {
     use std::arch::x86_64::*;
 
@@ -304,6 +305,7 @@ unsafe fn dense_avx2(layer: &Dense, x: &[f32], y: &mut [f32], relu: bool) {
 
 /// `y = W x + b` (then ReLU), four output rows at a time so each loaded chunk of `x` feeds four
 /// independent accumulators. The summation order is fixed, so results are reproducible.
+#[allow(clippy::needless_range_loop)] // lane-indexed loops are what LLVM turns into vector ops
 fn dense_portable(layer: &Dense, x: &[f32], y: &mut [f32], relu: bool) {
     let n = layer.inputs;
     let body = n - n % LANES;

@@ -56,7 +56,7 @@ impl Normaliser {
         std_floor: f64,
     ) -> Result<Self, PolicyError> {
         let width = raw.len();
-        if width == 0 || data.len() % width != 0 {
+        if width == 0 || !data.len().is_multiple_of(width) {
             return Err(PolicyError::Dimension {
                 what: "normaliser data (multiple of width)".into(),
                 expected: width,
@@ -88,19 +88,20 @@ impl Normaliser {
             }
             let row = &data[r * width..(r + 1) * width];
             let count = (k + 1) as f64;
-            for j in 0..width {
-                let delta = row[j] - mean[j];
-                mean[j] += delta / count;
-                m2[j] += delta * (row[j] - mean[j]);
+            for ((&x, mu), s) in row.iter().zip(mean.iter_mut()).zip(m2.iter_mut()) {
+                let delta = x - *mu;
+                *mu += delta / count;
+                *s += delta * (x - *mu);
             }
         }
         let n = rows.len() as f64;
         let mut std = vec![1.0; width];
-        for j in 0..width {
-            if raw[j] {
-                mean[j] = 0.0;
+        for (((&is_raw, mu), sd), s) in raw.iter().zip(mean.iter_mut()).zip(std.iter_mut()).zip(&m2)
+        {
+            if is_raw {
+                *mu = 0.0;
             } else {
-                std[j] = (m2[j] / n).sqrt().max(std_floor);
+                *sd = (s / n).sqrt().max(std_floor);
             }
         }
         Self::from_parts(mean, std)
