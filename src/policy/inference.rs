@@ -317,12 +317,13 @@ fn dense_portable(layer: &Dense, x: &[f32], y: &mut [f32], relu: bool) {
         let (w1, rest) = rest.split_at(n);
         let (w2, w3) = rest.split_at(n);
         let mut acc = [[0.0f32; LANES]; 4];
-        for (c, xc) in xb.chunks_exact(LANES).enumerate() {
-            let base = c * LANES;
-            let r0 = &w0[base..base + LANES];
-            let r1 = &w1[base..base + LANES];
-            let r2 = &w2[base..base + LANES];
-            let r3 = &w3[base..base + LANES];
+        let chunks = xb
+            .chunks_exact(LANES)
+            .zip(w0.chunks_exact(LANES))
+            .zip(w1.chunks_exact(LANES))
+            .zip(w2.chunks_exact(LANES))
+            .zip(w3.chunks_exact(LANES));
+        for ((((xc, r0), r1), r2), r3) in chunks {
             for l in 0..LANES {
                 acc[0][l] += r0[l] * xc[l];
                 acc[1][l] += r1[l] * xc[l];
