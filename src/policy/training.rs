@@ -458,8 +458,17 @@ fn train_in_pool(
     } else {
         Normaliser::identity(a)
     };
-    let xs = normalise_all(data.inputs(), d, &input_norm);
-    let ys = normalise_all(data.targets(), a, &target_norm);
+    // Rows are normalised per batch rather than copied up front: no second copy of the data.
+    let xs = Normalised {
+        data: data.inputs(),
+        width: d,
+        norm: &input_norm,
+    };
+    let ys = Normalised {
+        data: data.targets(),
+        width: a,
+        norm: &target_norm,
+    };
 
     let init = MlpWeights::init(d, &network.hidden, a, config.seed)?;
     let mut net = DfdxMlp::new(
@@ -493,8 +502,8 @@ fn train_in_pool(
         order.shuffle(&mut order_rng);
         let mut loss_sum = 0.0;
         for batch in order.chunks(config.batch_size) {
-            gather(&xs, d, batch, &mut xb);
-            gather(&ys, a, batch, &mut yb);
+            xs.gather(batch, &mut xb);
+            ys.gather(batch, &mut yb);
             let loss = net.train_step(&xb, &yb, batch.len(), config.loss, config.smooth_l1_beta)?;
             loss_sum += loss as f64 * batch.len() as f64;
         }
@@ -507,7 +516,7 @@ fn train_in_pool(
         let val_loss = if split.val_rows.is_empty() {
             None
         } else {
-            Some(evaluate(&net, &xs, &ys, d, a, &split.val_rows, config)?)
+            Some(evaluate(&net, &xs, &ys, &split.val_rows, config)?)
         };
         curve.push(EpochRecord {
             epoch,
@@ -573,30 +582,33 @@ fn train_in_pool(
     })
 }
 
-fn normalise_all(data: &[f64], width: usize, norm: &Normaliser) -> Vec<f32> {
-    data.chunks_exact(width)
-        .flat_map(|row| {
-            row.iter()
-                .enumerate()
-                .map(|(j, &x)| norm.normalise_one(j, x) as f32)
-        })
-        .collect()
+/// A row-major f64 matrix seen through a normaliser.
+struct Normalised<'a> {
+    data: &'a [f64],
+    width: usize,
+    norm: &'a Normaliser,
 }
 
-fn gather(data: &[f32], width: usize, rows: &[usize], out: &mut Vec<f32>) {
-    out.clear();
-    for &r in rows {
-        out.extend_from_slice(&data[r * width..(r + 1) * width]);
+impl Normalised<'_> {
+    /// Writes the normalised `rows` into `out` as f32, row after row.
+    fn gather(&self, rows: &[usize], out: &mut Vec<f32>) {
+        out.clear();
+        for &r in rows {
+            let row = &self.data[r * self.width..(r + 1) * self.width];
+            out.extend(
+                row.iter()
+                    .enumerate()
+                    .map(|(j, &x)| self.norm.normalise_one(j, x) as f32),
+            );
+        }
     }
 }
 
 /// Mean loss over `rows` in normalised action units, evaluated in fixed-size chunks.
 fn evaluate(
     net: &DfdxMlp,
-    xs: &[f32],
-    ys: &[f32],
-    d: usize,
-    a: usize,
+    xs: &Normalised,
+    ys: &Normalised,
     rows: &[usize],
     config: &TrainConfig,
 ) -> Result<f64, PolicyError> {
@@ -604,8 +616,8 @@ fn evaluate(
     let (mut xb, mut yb) = (Vec::new(), Vec::new());
     let mut sum = 0.0;
     for chunk in rows.chunks(CHUNK) {
-        gather(xs, d, chunk, &mut xb);
-        gather(ys, a, chunk, &mut yb);
+        xs.gather(chunk, &mut xb);
+        ys.gather(chunk, &mut yb);
         let pred = net.predict(&xb, chunk.len())?;
         sum += pred
             .iter()
@@ -613,5 +625,5 @@ fn evaluate(
             .map(|(p, y)| config.loss.value((*p - *y) as f64, config.smooth_l1_beta))
             .sum::<f64>();
     }
-    Ok(sum / (rows.len() * a) as f64)
+    Ok(sum / (rows.len() * ys.width) as f64)
 }
