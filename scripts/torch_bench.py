@@ -9,6 +9,9 @@ Also times batch-1 inference under torch.inference_mode().
     python3 scripts/torch_bench.py                  # training samples/s + inference us/call
     python3 scripts/torch_bench.py --check DIR      # load a gaitlab checkpoint by name and
                                                     # compare against DIR/reference.json
+
+On a shared, oversubscribed machine set OMP_WAIT_POLICY=PASSIVE for the 2-thread figure:
+OpenMP's default spin-wait collapses when the cores are busy.
 """
 import argparse
 import json
