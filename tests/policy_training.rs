@@ -303,3 +303,88 @@ fn bad_inputs_give_errors_not_panics() {
         })
     ));
 }
+
+/// A linear model (no hidden layer) trained with full-batch Adam must follow Adam's update
+/// computed by hand in f64: checks gradients, L2 weight decay, bias correction and that the
+/// moment estimates persist between steps.
+#[test]
+fn full_batch_adam_on_a_linear_model_matches_the_update_rule() {
+    let (n, d, a) = (64, 3, 2);
+    let mut rng = ChaCha8Rng::seed_from_u64(31);
+    let x: Vec<f64> = (0..n * d).map(|_| rng.gen_range(-1.0..1.0)).collect();
+    let y: Vec<f64> = (0..n * a).map(|_| rng.gen_range(-1.0..1.0)).collect();
+    let data = BcDataset::new(x.clone(), d, y.clone(), a, vec![0; n]).unwrap();
+    let input = InputLayout::new(vec![FeatureGroup::raw("x", d)]).unwrap();
+    let output = OutputLayout::new(vec!["u".into(), "v".into()], ActionKind::Torque).unwrap();
+    let net = NetworkConfig { hidden: vec![] };
+    let (lr, wd, steps, seed) = (0.05, 0.1, 6, 8);
+    let cfg = TrainConfig {
+        loss: LossKind::Mse,
+        learning_rate: lr,
+        weight_decay: wd,
+        batch_size: n,
+        normalise_targets: false,
+        validation_fraction: 0.0,
+        ..quiet(steps, seed)
+    };
+    let trained = train(&data, &input, &output, &net, &cfg).unwrap();
+
+    let init = MlpWeights::init(d, &[], a, seed).unwrap();
+    let l0 = &init.layers()[0];
+    // Parameters: W (a x d row-major) then b (a).
+    let mut p: Vec<f64> = l0
+        .weight
+        .iter()
+        .chain(&l0.bias)
+        .map(|&v| v as f64)
+        .collect();
+    let (mut m, mut v) = (vec![0.0; p.len()], vec![0.0; p.len()]);
+    let (b1, b2, eps) = (0.9f64, 0.999f64, 1e-8);
+    for t in 1..=steps as i32 {
+        let mut g = vec![0.0; p.len()];
+        for r in 0..n {
+            for o in 0..a {
+                let pred: f64 =
+                    (0..d).map(|i| p[o * d + i] * x[r * d + i]).sum::<f64>() + p[a * d + o];
+                let e = 2.0 * (pred - y[r * a + o]) / (n * a) as f64;
+                for i in 0..d {
+                    g[o * d + i] += e * x[r * d + i];
+                }
+                g[a * d + o] += e;
+            }
+        }
+        for (((pk, gk), mk), vk) in p.iter_mut().zip(&g).zip(m.iter_mut()).zip(v.iter_mut()) {
+            let gk = gk + wd * *pk;
+            *mk = b1 * *mk + (1.0 - b1) * gk;
+            *vk = b2 * *vk + (1.0 - b2) * gk * gk;
+            let m_hat = *mk / (1.0 - b1.powi(t));
+            let v_hat = *vk / (1.0 - b2.powi(t));
+            *pk -= lr * m_hat / (v_hat.sqrt() + eps);
+        }
+    }
+    let got = &trained.checkpoint.weights.layers()[0];
+    let got: Vec<f64> = got
+        .weight
+        .iter()
+        .chain(&got.bias)
+        .map(|&v| v as f64)
+        .collect();
+    let start: Vec<f64> = l0
+        .weight
+        .iter()
+        .chain(&l0.bias)
+        .map(|&v| v as f64)
+        .collect();
+    for k in 0..p.len() {
+        assert!(
+            (got[k] - p[k]).abs() < 1e-4,
+            "parameter {k}: {} vs {}",
+            got[k],
+            p[k]
+        );
+        assert!(
+            (got[k] - start[k]).abs() > 0.05,
+            "parameter {k} barely moved"
+        );
+    }
+}
