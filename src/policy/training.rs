@@ -495,7 +495,9 @@ fn train_in_pool(
     let mut order = split.train_rows.clone();
     let (mut xb, mut yb) = (Vec::new(), Vec::new());
     let mut curve = Vec::with_capacity(config.epochs);
-    let mut best: Option<(f64, usize, MlpWeights)> = None;
+    // (validation loss, epoch) of the best epoch; its weights are kept only for early stopping.
+    let mut best: Option<(f64, usize)> = None;
+    let mut best_weights: Option<MlpWeights> = None;
     let mut since_best = 0;
     let mut stopped_early = false;
     for epoch in 1..=config.epochs {
@@ -530,8 +532,11 @@ fn train_in_pool(
         });
         progress.inc(1);
         if let Some(v) = val_loss {
-            if best.as_ref().is_none_or(|(b, _, _)| v < *b) {
-                best = Some((v, epoch, net.weights()?));
+            if best.is_none_or(|(b, _)| v < b) {
+                best = Some((v, epoch));
+                if config.patience.is_some() {
+                    best_weights = Some(net.weights()?);
+                }
                 since_best = 0;
             } else {
                 since_best += 1;
@@ -545,13 +550,10 @@ fn train_in_pool(
     progress.finish_and_clear();
 
     let final_train_loss = curve.last().map_or(f64::NAN, |r| r.train_loss);
-    let (best_val_loss, best_epoch) = match &best {
-        Some((v, e, _)) => (Some(*v), Some(*e)),
-        None => (None, None),
-    };
-    let weights = match (config.patience, best) {
-        (Some(_), Some((_, _, w))) => w,
-        _ => net.weights()?,
+    let (best_val_loss, best_epoch) = (best.map(|b| b.0), best.map(|b| b.1));
+    let weights = match best_weights {
+        Some(w) => w,
+        None => net.weights()?,
     };
     let metadata = TrainingMetadata {
         network: network.clone(),
