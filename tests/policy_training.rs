@@ -388,3 +388,23 @@ fn full_batch_adam_on_a_linear_model_matches_the_update_rule() {
         );
     }
 }
+
+#[test]
+fn progress_bar_reports_epochs_and_losses() {
+    let data = synthetic(4, 20, 6);
+    let (input, output) = layouts();
+    let net = NetworkConfig { hidden: vec![8] };
+    let bar = indicatif::ProgressBar::hidden();
+    let out = train_with_progress(&data, &input, &output, &net, &quiet(3, 0), &bar).unwrap();
+    assert_eq!(bar.length(), Some(3));
+    assert_eq!(bar.position(), 3);
+    let last = out.curve[2];
+    assert_eq!(
+        bar.message(),
+        format!(
+            "train {:.4} val {:.4}",
+            last.train_loss,
+            last.val_loss.unwrap()
+        )
+    );
+}

@@ -403,12 +403,47 @@ pub struct TrainingOutcome {
 ///
 /// Deterministic for a given seed: the split, initial weights and batch order come from seeded
 /// ChaCha streams and the matrix products accumulate in the same order at any thread count.
+/// Draws its own progress bar when `config.show_progress` is set.
 pub fn train(
     data: &BcDataset,
     input_layout: &InputLayout,
     output_layout: &OutputLayout,
     network: &NetworkConfig,
     config: &TrainConfig,
+) -> Result<TrainingOutcome, PolicyError> {
+    let progress = if config.show_progress {
+        let bar = ProgressBar::new(config.epochs as u64);
+        if let Ok(style) = ProgressStyle::with_template(
+            "train {bar:30} epoch {pos}/{len} {msg} [{elapsed_precise}<{eta_precise}]",
+        ) {
+            bar.set_style(style);
+        }
+        bar
+    } else {
+        ProgressBar::hidden()
+    };
+    let outcome = train_with_progress(
+        data,
+        input_layout,
+        output_layout,
+        network,
+        config,
+        &progress,
+    );
+    progress.finish_and_clear();
+    outcome
+}
+
+/// [`train`] reporting into a caller's bar (e.g. one line of an `indicatif::MultiProgress`
+/// when several policies train at once): sets its length to `epochs`, advances it once per
+/// epoch and sets the message to the train and validation losses. Ignores `show_progress`.
+pub fn train_with_progress(
+    data: &BcDataset,
+    input_layout: &InputLayout,
+    output_layout: &OutputLayout,
+    network: &NetworkConfig,
+    config: &TrainConfig,
+    progress: &ProgressBar,
 ) -> Result<TrainingOutcome, PolicyError> {
     config.validate()?;
     if input_layout.width() != data.input_width() {
@@ -429,7 +464,8 @@ pub fn train(
         .num_threads(config.threads)
         .build()
         .map_err(|e| PolicyError::ThreadPool(e.to_string()))?;
-    pool.install(|| train_in_pool(data, input_layout, output_layout, network, config))
+    progress.set_length(config.epochs as u64);
+    pool.install(|| train_in_pool(data, input_layout, output_layout, network, config, progress))
 }
 
 fn train_in_pool(
@@ -438,6 +474,7 @@ fn train_in_pool(
     output_layout: &OutputLayout,
     network: &NetworkConfig,
     config: &TrainConfig,
+    progress: &ProgressBar,
 ) -> Result<TrainingOutcome, PolicyError> {
     let start = Instant::now();
     let (d, a) = (data.input_width(), data.action_width());
@@ -478,18 +515,6 @@ fn train_in_pool(
             weight_decay: config.weight_decay,
         },
     );
-
-    let progress = if config.show_progress {
-        let bar = ProgressBar::new(config.epochs as u64);
-        if let Ok(style) = ProgressStyle::with_template(
-            "train {bar:30} epoch {pos}/{len} {msg} [{elapsed_precise}<{eta_precise}]",
-        ) {
-            bar.set_style(style);
-        }
-        bar
-    } else {
-        ProgressBar::hidden()
-    };
 
     let mut order_rng = ChaCha8Rng::seed_from_u64(config.seed.wrapping_add(1));
     let mut order = split.train_rows.clone();
@@ -547,8 +572,6 @@ fn train_in_pool(
             }
         }
     }
-    progress.finish_and_clear();
-
     let final_train_loss = curve.last().map_or(f64::NAN, |r| r.train_loss);
     let (best_val_loss, best_epoch) = (best.map(|b| b.0), best.map(|b| b.1));
     let weights = match best_weights {
