@@ -293,6 +293,9 @@ fn bad_inputs_give_errors_not_panics() {
     ));
     let nan = BcDataset::new(vec![0.0, f64::NAN], 1, vec![0.0, 0.0], 1, vec![0, 1]);
     assert!(matches!(nan, Err(PolicyError::Dataset(ref m)) if m.contains("row 1")));
+    let wide = BcDataset::from_f32(&[0.5, 1.25, -2.0, 4.0], 2, &[1.0, 2.0], 1, vec![3, 4]).unwrap();
+    assert_eq!(wide.input_row(1), &[-2.0, 4.0]);
+    assert_eq!(wide.target_row(0), &[1.0]);
     let short = BcDataset::new(vec![0.0; 5], 2, vec![0.0; 3], 1, vec![0, 1, 2]);
     assert!(matches!(
         short,

@@ -239,6 +239,23 @@ impl BcDataset {
         })
     }
 
+    /// [`BcDataset::new`] from f32 matrices (widened to f64; values are kept exactly).
+    pub fn from_f32(
+        inputs: &[f32],
+        input_width: usize,
+        targets: &[f32],
+        action_width: usize,
+        rollout: Vec<u64>,
+    ) -> Result<Self, PolicyError> {
+        Self::new(
+            inputs.iter().map(|&v| v as f64).collect(),
+            input_width,
+            targets.iter().map(|&v| v as f64).collect(),
+            action_width,
+            rollout,
+        )
+    }
+
     /// Number of rows.
     pub fn len(&self) -> usize {
         self.rollout.len()
