@@ -98,7 +98,7 @@ impl InputLayout {
     pub fn raw_mask(&self) -> Vec<bool> {
         self.groups
             .iter()
-            .flat_map(|g| std::iter::repeat(g.raw).take(g.width))
+            .flat_map(|g| std::iter::repeat_n(g.raw, g.width))
             .collect()
     }
 }
