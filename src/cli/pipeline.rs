@@ -19,5 +19,5 @@ use crate::engine::Pipeline;
 
 /// The pipeline `gaitlab` and `cargo xtask` run.
 pub fn pipeline() -> Pipeline {
-    Pipeline::new()
+    crate::stages::register(Pipeline::new())
 }

@@ -97,6 +97,12 @@ impl Simulator {
         self.t
     }
 
+    /// Sets the simulated clock (a restart from a state recorded at time `t`).
+    pub fn set_time(&mut self, t: f64) {
+        self.t = t;
+        self.state.t = t;
+    }
+
     /// The state after the last step (or reset).
     pub fn state(&self) -> &RobotState {
         &self.state

@@ -1,0 +1,193 @@
+//! The collect stage: behaviour-cloning data from the expert (paper Algorithm 1) over the
+//! `[rollout]` distribution, with every goal block's features, as one parquet dataset.
+//!
+//! Output: `dataset/` (parquet + `dataset.json` sidecar, see docs/dataset.md) and
+//! `collect.json` (kept/discarded rollout counts by reason, sampled segments).
+
+mod recorder;
+mod rollout;
+pub mod segments;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use rayon::prelude::*;
+use serde_json::json;
+
+use crate::config::schema::{ExpertSection, RolloutSection};
+use crate::config::Resolved;
+use crate::dataset::{foot_labels, DatasetSchema, DatasetWriter, PdGains, SchemaSpec};
+use crate::engine::stage::{Stage, StageContext, StageError, StageInstance, Summary};
+use crate::goal::GoalBlock;
+use crate::robot::RobotDescription;
+
+use rollout::{run_rollout, RolloutContext};
+
+pub use rollout::ROLLOUT_ID_STRIDE;
+
+/// Contact switches stored per foot in every dataset, so that goal ablations up to this K
+/// reuse one dataset (a policy with K ≤ this reads the first K).
+pub const STORED_CONTACT_HORIZON: usize = 2;
+
+/// Folder of the dataset inside the stage output.
+pub const DATASET_DIR: &str = "dataset";
+
+/// The collect stage of one experiment.
+pub struct CollectStage {
+    params: serde_json::Value,
+    robot_dir: PathBuf,
+    expert: ExpertSection,
+    rollout: RolloutSection,
+    gaits: Vec<String>,
+}
+
+/// The robot folder an experiment names.
+pub fn robot_dir(resolved: &Resolved) -> PathBuf {
+    let r = &resolved.config.robot;
+    PathBuf::from(r.dir.clone().unwrap_or_else(|| format!("robots/{}", r.name)))
+}
+
+/// Gaits of the dataset: the rollout's gait names in sorted order (the one-hot layout).
+pub fn dataset_gaits(rollout: &RolloutSection) -> Vec<String> {
+    rollout.gaits.keys().cloned().collect()
+}
+
+impl CollectStage {
+    /// The stage for a resolved experiment.
+    pub fn from_resolved(resolved: &Resolved) -> Result<Self, StageError> {
+        let robot_dir = robot_dir(resolved);
+        let mut params = resolved.subset(&["robot", "expert", "rollout"]);
+        // Robot files live outside src/: their content is part of the key.
+        let mut files = serde_json::Map::new();
+        for f in robot_files(&robot_dir)? {
+            let digest = crate::engine::key::file_digest(&f)
+                .map_err(|e| format!("cannot read {}: {e}", f.display()))?;
+            files.insert(f.display().to_string(), json!(digest));
+        }
+        params["robot_files"] = serde_json::Value::Object(files);
+        params["stored_contact_horizon"] = json!(STORED_CONTACT_HORIZON);
+        let cfg = &resolved.config;
+        Ok(Self {
+            params,
+            robot_dir,
+            expert: cfg.expert.clone(),
+            rollout: cfg.rollout.clone(),
+            gaits: dataset_gaits(&cfg.rollout),
+        })
+    }
+}
+
+fn robot_files(dir: &Path) -> Result<Vec<PathBuf>, StageError> {
+    let mut out = Vec::new();
+    let entries = std::fs::read_dir(dir).map_err(|e| format!("robot folder {}: {e}", dir.display()))?;
+    for e in entries {
+        let p = e.map_err(|e| format!("robot folder {}: {e}", dir.display()))?.path();
+        if p.extension().is_some_and(|x| x == "urdf" || x == "toml" || x == "srdf") {
+            out.push(p);
+        }
+    }
+    out.sort();
+    Ok(out)
+}
+
+/// The dataset layout for a robot and gait list.
+pub fn dataset_schema(desc: &RobotDescription, gaits: &[String]) -> Result<DatasetSchema, StageError> {
+    Ok(DatasetSchema::new(SchemaSpec {
+        robot: desc.name.clone(),
+        joints: desc.model.joint_names().to_vec(),
+        feet: foot_labels(&desc.feet),
+        gaits: gaits.to_vec(),
+        goal_blocks: vec![
+            GoalBlock::Contact { horizon: STORED_CONTACT_HORIZON },
+            GoalBlock::Velocity,
+            GoalBlock::Gait,
+            GoalBlock::Phase,
+        ],
+        gains: PdGains { kp: desc.policy_kp.clone(), kd: desc.policy_kd.clone() },
+    })?)
+}
+
+impl Stage for CollectStage {
+    fn name(&self) -> &str {
+        "collect"
+    }
+
+    fn version(&self) -> u32 {
+        1
+    }
+
+    fn params(&self) -> serde_json::Value {
+        self.params.clone()
+    }
+
+    fn modules(&self) -> Vec<String> {
+        ["robot", "sim", "gait", "expert", "goal", "dataset", "stages/collect", "stages/seeds.rs"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
+    }
+
+    fn run(&self, ctx: &StageContext<'_>, out: &Path) -> Result<Summary, StageError> {
+        let desc = Arc::new(RobotDescription::load(&self.robot_dir)?);
+        let schema = Arc::new(dataset_schema(&desc, &self.gaits)?);
+        let rctx = RolloutContext {
+            desc,
+            expert: self.expert.clone(),
+            rollout: self.rollout.clone(),
+            schema: schema.clone(),
+            contact_horizon: STORED_CONTACT_HORIZON,
+        };
+        let n = self.rollout.n_rollouts;
+        let bar = ctx.progress(n as u64, "rollouts");
+        let start = std::time::Instant::now();
+        let results: Vec<Result<rollout::RolloutResult, String>> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let r = run_rollout(&rctx, i, super::seeds::item_seed(ctx.key, i as u64));
+                bar.inc(1);
+                r
+            })
+            .collect();
+        bar.finish_and_clear();
+        let mut kept = 0usize;
+        let mut discarded: BTreeMap<String, usize> = BTreeMap::new();
+        let mut parts: Vec<DatasetWriter> = Vec::new();
+        let mut segments = Vec::new();
+        for r in results {
+            let r = r?;
+            kept += r.kept;
+            for (k, v) in r.discarded {
+                *discarded.entry(k).or_default() += v;
+            }
+            segments.push(r.segments);
+            parts.push(r.writer);
+        }
+        let writer = DatasetWriter::merge_all(schema, parts)?;
+        if writer.is_empty() {
+            return Err(format!("collect: every rollout failed ({discarded:?}); nothing to learn from").into());
+        }
+        let written = writer.finish(&out.join(DATASET_DIR))?;
+        let n_discarded: usize = discarded.values().sum();
+        let report = json!({
+            "rows": written.rows,
+            "rollouts_kept": kept,
+            "rollouts_discarded": n_discarded,
+            "discarded_by_reason": discarded,
+            "nominal_rollouts": n,
+            "wall_s": start.elapsed().as_secs_f64(),
+            "segments": segments,
+        });
+        std::fs::write(out.join("collect.json"), serde_json::to_vec_pretty(&report)?)?;
+        Ok(Summary::default()
+            .metric("rows", written.rows as f64)
+            .metric("rollouts_kept", kept as f64)
+            .metric("rollouts_discarded", n_discarded as f64)
+            .publish("collect.json", "collect.json"))
+    }
+}
+
+/// The pipeline factory: one collect instance per experiment.
+pub fn instances(resolved: &Resolved, _made: &[StageInstance]) -> Result<Vec<StageInstance>, StageError> {
+    Ok(vec![StageInstance::new("collect", CollectStage::from_resolved(resolved)?)])
+}

@@ -1,0 +1,181 @@
+//! The controller collection runs: the expert, steered through the rollout's segments, with
+//! every control tick's (state, action, goals) written into a dataset buffer.
+
+use std::sync::Arc;
+
+use crate::dataset::{DatasetSchema, DatasetWriter, RowValues, SampleState};
+use crate::expert::Expert;
+use crate::goal::{FootSwitch, GoalInputs};
+use crate::sim::{Controller, RobotState};
+
+use super::segments::{segment_at, Segment};
+
+/// A state worth restarting from: a gait-cycle start on the nominal rollout.
+#[derive(Debug, Clone)]
+pub struct Snapshot {
+    /// Time, s.
+    pub t: f64,
+    /// Configuration.
+    pub q: nalgebra::DVector<f64>,
+    /// Velocity.
+    pub v: nalgebra::DVector<f64>,
+    /// Feet in contact.
+    pub contact: Vec<bool>,
+}
+
+/// Wraps an expert: applies segment commands and gait switches, records rows.
+pub struct Recorder<'a> {
+    expert: Box<dyn Expert>,
+    segments: &'a [Segment],
+    schema: Arc<DatasetSchema>,
+    torque_limits: Vec<f64>,
+    /// Rows of this rollout.
+    pub writer: DatasetWriter,
+    rollout: u32,
+    perturbed: bool,
+    sample_every: usize,
+    tick: usize,
+    segment: Option<usize>,
+    sample: SampleState,
+    switches: Vec<Vec<FootSwitch>>,
+    goals: Vec<f64>,
+    tau: Vec<f64>,
+    contact_horizon: usize,
+    last_phase: f64,
+    snapshot_every: Option<f64>,
+    last_snapshot: f64,
+    /// Restart points found on the way (only when `snapshot_every` is set).
+    pub snapshots: Vec<Snapshot>,
+    /// Error raised inside `act` (ends the episode as a controller failure).
+    pub error: Option<String>,
+}
+
+impl<'a> Recorder<'a> {
+    /// A recorder for one rollout.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        expert: Box<dyn Expert>,
+        segments: &'a [Segment],
+        schema: Arc<DatasetSchema>,
+        torque_limits: Vec<f64>,
+        rollout: u32,
+        perturbed: bool,
+        sample_every: usize,
+        contact_horizon: usize,
+        snapshot_every: Option<f64>,
+    ) -> Self {
+        let nj = schema.n_joints();
+        let nf = schema.n_feet();
+        let goal_width = schema.goal_width();
+        Self {
+            expert,
+            segments,
+            writer: DatasetWriter::new(schema.clone()),
+            schema,
+            torque_limits,
+            rollout,
+            perturbed,
+            sample_every: sample_every.max(1),
+            tick: 0,
+            segment: None,
+            sample: SampleState::zeros(nj, nf),
+            switches: vec![Vec::new(); nf],
+            goals: vec![0.0; goal_width],
+            tau: vec![0.0; nj],
+            contact_horizon,
+            last_phase: 0.0,
+            snapshot_every,
+            last_snapshot: 0.0,
+            snapshots: Vec::new(),
+            error: None,
+        }
+    }
+
+    /// Points the expert at the segment active at `t` (command and gait), once per segment.
+    fn steer(&mut self, t: f64) -> Result<(), String> {
+        let i = segment_at(self.segments, t);
+        if self.segment != Some(i) {
+            let s = &self.segments[i];
+            self.expert.set_command([s.vx, s.vy, 0.0]);
+            if self.segment.is_some() {
+                self.expert.request_gait(t, &s.gait)?;
+            }
+            self.segment = Some(i);
+        }
+        Ok(())
+    }
+
+    fn record(&mut self, state: &RobotState, command: &[f64]) -> Result<(), String> {
+        let (gait, phase) = self.expert.gait_phase(state.t);
+        let gait_index = self
+            .schema
+            .gait_index(gait)
+            .ok_or_else(|| format!("expert runs gait `{gait}`, which the dataset does not list"))?;
+        self.expert.goal_switches(state, self.contact_horizon, &mut self.switches);
+        let seg = &self.segments[self.segment.unwrap_or(0)];
+        let inputs = GoalInputs {
+            switches: &self.switches,
+            command: [seg.vx, seg.vy, 0.0],
+            gait_index,
+            n_gaits: self.schema.gaits().len(),
+            phase,
+        };
+        self.schema.write_goals(&inputs, &mut self.goals).map_err(|e| e.to_string())?;
+        self.sample.fill_from(state).map_err(|e| e.to_string())?;
+        for (i, t) in self.tau.iter_mut().enumerate() {
+            // The torque the physics will apply: the simulator clamps the same way.
+            *t = command[i].clamp(-self.torque_limits[i], self.torque_limits[i]);
+        }
+        let row = RowValues {
+            rollout: self.rollout,
+            segment: self.segment.unwrap_or(0) as u32,
+            t: state.t,
+            gait: gait_index,
+            perturbed: self.perturbed,
+            state: &self.sample,
+            tau: &self.tau,
+            goals: &self.goals,
+        };
+        self.writer.push_row(&row).map_err(|e| e.to_string())
+    }
+
+    fn maybe_snapshot(&mut self, state: &RobotState) {
+        let Some(every) = self.snapshot_every else {
+            return;
+        };
+        let (_, phase) = self.expert.gait_phase(state.t);
+        // A gait cycle starts where the phase wraps; a fresh expert started there at phase 0
+        // plans the same contact sequence as the nominal one.
+        let wrapped = phase + 1e-9 < self.last_phase;
+        self.last_phase = phase;
+        if wrapped && state.t - self.last_snapshot >= every - 1e-9 {
+            self.last_snapshot = state.t;
+            self.snapshots.push(Snapshot { t: state.t, q: state.q.clone(), v: state.v.clone(), contact: state.contact.clone() });
+        }
+    }
+}
+
+impl Controller for Recorder<'_> {
+    fn reset(&mut self, state: &RobotState) {
+        if let Err(e) = self.steer(state.t) {
+            self.error = Some(e);
+        }
+        self.expert.reset(state);
+        self.last_snapshot = state.t;
+        self.last_phase = self.expert.gait_phase(state.t).1;
+    }
+
+    fn act(&mut self, state: &RobotState, command: &mut [f64]) -> Result<(), String> {
+        if let Some(e) = &self.error {
+            return Err(e.clone());
+        }
+        self.steer(state.t)?;
+        self.maybe_snapshot(state);
+        self.expert.act(state, command)?;
+        if self.tick % self.sample_every == 0 {
+            self.record(state, command)?;
+        }
+        self.tick += 1;
+        Ok(())
+    }
+}

@@ -1,0 +1,186 @@
+//! One rollout of Algorithm 1: the nominal expert rollout over its segments, then expert
+//! rollouts restarted from contact-consistent perturbations of states along it. A rollout that
+//! fails is discarded (counted with its reason).
+
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+use rand::Rng;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use crate::config::schema::{ExpertSection, RolloutSection};
+use crate::dataset::{DatasetSchema, DatasetWriter};
+use crate::expert::build_expert;
+use crate::robot::{ContactPerturbation, GroupValues, PerturbationOptions, RobotDescription};
+use crate::sim::{run_episode, EpisodeOptions, Push, SimOptions, Simulator, TerminationLimits};
+
+use super::recorder::Recorder;
+use super::segments::{sample_segments, segment_at, total_duration, Segment};
+
+/// Everything a rollout needs that is shared by all rollouts of the stage.
+pub struct RolloutContext {
+    /// The robot.
+    pub desc: Arc<RobotDescription>,
+    /// `[expert]`.
+    pub expert: ExpertSection,
+    /// `[rollout]`.
+    pub rollout: RolloutSection,
+    /// Dataset layout.
+    pub schema: Arc<DatasetSchema>,
+    /// Contact switches stored per foot.
+    pub contact_horizon: usize,
+}
+
+/// What one rollout (nominal + its perturbed restarts) produced.
+pub struct RolloutResult {
+    /// Rows of every kept rollout, nominal first.
+    pub writer: DatasetWriter,
+    /// Kept rollouts (nominal and perturbed).
+    pub kept: usize,
+    /// Discarded rollouts by termination reason.
+    pub discarded: BTreeMap<String, usize>,
+    /// The sampled segments.
+    pub segments: Vec<Segment>,
+}
+
+/// Perturbed restarts per nominal rollout are numbered after it: id = index * STRIDE + j.
+pub const ROLLOUT_ID_STRIDE: u32 = 1000;
+
+/// Runs nominal rollout `index` with seed `seed`, then its perturbed restarts.
+pub fn run_rollout(ctx: &RolloutContext, index: u32, seed: u64) -> Result<RolloutResult, String> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let segments = sample_segments(&ctx.rollout, &mut rng);
+    let duration = total_duration(&segments);
+    let mut result = RolloutResult { writer: DatasetWriter::new(ctx.schema.clone()), kept: 0, discarded: BTreeMap::new(), segments: segments.clone() };
+    let base_id = index * ROLLOUT_ID_STRIDE;
+
+    // Nominal rollout from the nominal pose.
+    let q0 = ctx.desc.nominal_q();
+    let v0 = nalgebra::DVector::zeros(ctx.desc.model.nv());
+    let nominal = run_one(ctx, &segments, base_id, false, 0.0, &q0, &v0, duration, Some(ctx.rollout.perturb_every_s), &mut rng)?;
+    let snapshots = match nominal {
+        Outcome::Kept(writer, snapshots) => {
+            result.writer.merge(writer).map_err(|e| e.to_string())?;
+            result.kept += 1;
+            snapshots
+        }
+        Outcome::Failed(reason) => {
+            *result.discarded.entry(reason).or_default() += 1;
+            return Ok(result);
+        }
+    };
+
+    // Perturbed restarts; a restart too close to the end would add almost nothing.
+    let sigma = &ctx.rollout.sigma;
+    let options = PerturbationOptions {
+        sigma: GroupValues {
+            base_position: sigma.base_pos,
+            base_orientation: sigma.base_ori,
+            joint_position: sigma.joint_pos,
+            base_linear_velocity: sigma.base_lin_vel,
+            base_angular_velocity: sigma.base_ang_vel,
+            joint_velocity: sigma.joint_vel,
+        },
+        ..PerturbationOptions::default()
+    };
+    let mut sampler = ContactPerturbation::new(&ctx.desc, options);
+    let mut j = 1u32;
+    for snap in snapshots.iter().filter(|s| duration - s.t > 0.2) {
+        for _ in 0..ctx.rollout.perturbations_per_state {
+            let p = match sampler.sample(&snap.q, &snap.v, &snap.contact, &mut rng) {
+                Ok(p) => p,
+                Err(e) => {
+                    *result.discarded.entry(format!("perturbation: {e}")).or_default() += 1;
+                    continue;
+                }
+            };
+            let id = base_id + j;
+            j += 1;
+            match run_one(ctx, &segments, id, true, snap.t, &p.q, &p.v, duration, None, &mut rng)? {
+                Outcome::Kept(writer, _) => {
+                    result.writer.merge(writer).map_err(|e| e.to_string())?;
+                    result.kept += 1;
+                }
+                Outcome::Failed(reason) => *result.discarded.entry(reason).or_default() += 1,
+            }
+        }
+    }
+    Ok(result)
+}
+
+enum Outcome {
+    Kept(DatasetWriter, Vec<super::recorder::Snapshot>),
+    Failed(String),
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_one(
+    ctx: &RolloutContext,
+    segments: &[Segment],
+    id: u32,
+    perturbed: bool,
+    t0: f64,
+    q: &nalgebra::DVector<f64>,
+    v: &nalgebra::DVector<f64>,
+    t_end: f64,
+    snapshot_every: Option<f64>,
+    rng: &mut ChaCha8Rng,
+) -> Result<Outcome, String> {
+    let desc = &ctx.desc;
+    let seg = &segments[segment_at(segments, t0)];
+    let expert = build_expert(desc, &ctx.expert, &seg.gait, [seg.vx, seg.vy, 0.0], ctx.contact_horizon).map_err(|e| e.to_string())?;
+    let mut sim = Simulator::new(desc.clone(), SimOptions::default()).map_err(|e| e.to_string())?;
+    sim.set_state(q, v).map_err(|e| e.to_string())?;
+    sim.set_time(t0);
+    sim.set_pushes(sample_pushes(&ctx.rollout, desc, t0, t_end, rng)).map_err(|e| e.to_string())?;
+    let mut recorder = Recorder::new(
+        expert,
+        segments,
+        ctx.schema.clone(),
+        desc.torque_limits.clone(),
+        id,
+        perturbed,
+        ctx.rollout.sample_every_ticks as usize,
+        ctx.contact_horizon,
+        snapshot_every,
+    );
+    let opts = EpisodeOptions {
+        seconds: t_end - t0,
+        control_dt: desc.control_dt,
+        limits: TerminationLimits::from_description(desc),
+        ..EpisodeOptions::default()
+    };
+    let out = run_episode(&mut sim, &mut recorder, &opts).map_err(|e| e.to_string())?;
+    if let Some(e) = recorder.error.take() {
+        return Err(e);
+    }
+    Ok(match out.termination {
+        None => Outcome::Kept(recorder.writer, recorder.snapshots),
+        Some(r) => Outcome::Failed(match out.message {
+            Some(m) => format!("{r}: {m}"),
+            None => r.to_string(),
+        }),
+    })
+}
+
+/// Random pushes on the base: in each second, with the configured probability, one push of the
+/// configured force in a random horizontal direction at a random instant.
+fn sample_pushes(rollout: &RolloutSection, desc: &RobotDescription, t0: f64, t_end: f64, rng: &mut ChaCha8Rng) -> Vec<Push> {
+    let p = &rollout.pushes;
+    if p.probability <= 0.0 || p.force_n <= 0.0 {
+        return Vec::new();
+    }
+    let base = desc.model.links().first().map(|l| l.name.clone()).unwrap_or_default();
+    let mut out = Vec::new();
+    let mut t = t0;
+    while t < t_end {
+        if rng.gen::<f64>() < p.probability {
+            let start = t + rng.gen::<f64>();
+            let a = rng.gen::<f64>() * std::f64::consts::TAU;
+            out.push(Push { link: base.clone(), start, duration: p.duration_s, force: [p.force_n * a.cos(), p.force_n * a.sin(), 0.0] });
+        }
+        t += 1.0;
+    }
+    out
+}
