@@ -15,13 +15,19 @@ use gaitlab::sim::{
 
 fn main() {
     let go2 = Arc::new(RobotDescription::load(Path::new("robots/go2")).expect("go2"));
-    let bolt = Arc::new(RobotDescription::load_with_base(Path::new("robots/bolt"), BaseKind::Fixed).expect("bolt"));
+    let bolt = Arc::new(
+        RobotDescription::load_with_base(Path::new("robots/bolt"), BaseKind::Fixed).expect("bolt"),
+    );
     println!("| robot | scenario | solver iterations | steps/s | real-time factor | height drift (mm) | foot slip (mm) | penetration (mm) |");
     println!("|---|---|---|---|---|---|---|---|");
     for iters in [1usize, 2, 4] {
-        let opts = SimOptions { solver_iterations: iters, ..Default::default() };
+        let opts = SimOptions {
+            solver_iterations: iters,
+            ..Default::default()
+        };
         let mut sim = Simulator::new(go2.clone(), opts).expect("sim");
-        let mut ctrl = PdHoldController::new(go2.nominal_joints.clone(), vec![60.0; 12], vec![2.0; 12]);
+        let mut ctrl =
+            PdHoldController::new(go2.nominal_joints.clone(), vec![60.0; 12], vec![2.0; 12]);
         let ep = EpisodeOptions {
             seconds: 10.0,
             limits: TerminationLimits::from_description(&go2),
@@ -48,7 +54,11 @@ fn main() {
         );
     }
     for iters in [1usize, 4] {
-        let opts = SimOptions { solver_iterations: iters, ground: false, ..Default::default() };
+        let opts = SimOptions {
+            solver_iterations: iters,
+            ground: false,
+            ..Default::default()
+        };
         let mut sim = Simulator::new(bolt.clone(), opts).expect("sim");
         let nominal = bolt.nominal_joints.clone();
         let traj = move |t: f64, out: &mut [f64]| {
@@ -57,7 +67,10 @@ fn main() {
             }
         };
         let mut ctrl = PdTrajectoryController::new(traj, bolt.kp.clone(), bolt.kd.clone());
-        let ep = EpisodeOptions { seconds: 10.0, ..Default::default() };
+        let ep = EpisodeOptions {
+            seconds: 10.0,
+            ..Default::default()
+        };
         let t = Instant::now();
         let out = run_episode(&mut sim, &mut ctrl, &ep).expect("episode");
         let secs = t.elapsed().as_secs_f64();

@@ -31,14 +31,34 @@ fn go2_stands_for_ten_seconds_without_drift_or_slip() {
         ..Default::default()
     };
     let out = run_episode(&mut sim, &mut ctrl, &opts).unwrap();
-    assert!(out.survived(), "fell: {:?} at {} s", out.termination, out.survived_s);
-    assert!(out.base_height_drift <= 0.005, "height drift {} m", out.base_height_drift);
-    assert!(out.max_foot_slip <= 0.005, "foot slip {} m", out.max_foot_slip);
+    assert!(
+        out.survived(),
+        "fell: {:?} at {} s",
+        out.termination,
+        out.survived_s
+    );
+    assert!(
+        out.base_height_drift <= 0.005,
+        "height drift {} m",
+        out.base_height_drift
+    );
+    assert!(
+        out.max_foot_slip <= 0.005,
+        "foot slip {} m",
+        out.max_foot_slip
+    );
     let s = sim.state();
-    assert!(s.contact.iter().all(|c| *c), "all four feet in contact: {:?}", s.contact);
+    assert!(
+        s.contact.iter().all(|c| *c),
+        "all four feet in contact: {:?}",
+        s.contact
+    );
     let total: f64 = s.contact_force.iter().sum();
     let weight = desc.model.total_mass() * 9.81;
-    assert!((total - weight).abs() < 0.05 * weight, "contact forces {total} N vs weight {weight} N");
+    assert!(
+        (total - weight).abs() < 0.05 * weight,
+        "contact forces {total} N vs weight {weight} N"
+    );
 }
 
 #[test]
@@ -60,7 +80,11 @@ fn go2_dropped_from_ten_centimetres_lands_and_settles() {
     let s = sim.state();
     assert!(s.v.norm() < 0.05, "settled: |v| = {}", s.v.norm());
     assert!(s.contact.iter().all(|c| *c));
-    assert!((s.q[2] - desc.nominal_q()[2]).abs() < 0.05, "base height {}", s.q[2]);
+    assert!(
+        (s.q[2] - desc.nominal_q()[2]).abs() < 0.05,
+        "base height {}",
+        s.q[2]
+    );
 }
 
 #[test]
@@ -106,8 +130,15 @@ fn our_forward_kinematics_matches_rapier_after_random_torques() {
     }
     let desc = go2();
     let mut sim = Simulator::new(desc.clone(), SimOptions::default()).unwrap();
-    let mut ctrl = Noisy { inner: stand_controller(&desc), rng: rand_chacha::ChaCha8Rng::seed_from_u64(7) };
-    let opts = EpisodeOptions { seconds: 1.0, limits: TerminationLimits::from_description(&desc), ..Default::default() };
+    let mut ctrl = Noisy {
+        inner: stand_controller(&desc),
+        rng: rand_chacha::ChaCha8Rng::seed_from_u64(7),
+    };
+    let opts = EpisodeOptions {
+        seconds: 1.0,
+        limits: TerminationLimits::from_description(&desc),
+        ..Default::default()
+    };
     let out = run_episode(&mut sim, &mut ctrl, &opts).unwrap();
     assert!(out.survived(), "{:?}", out.termination);
     let s = sim.state();
@@ -116,7 +147,11 @@ fn our_forward_kinematics_matches_rapier_after_random_torques() {
     for (i, f) in desc.foot_frames.iter().enumerate() {
         let ours = data.frame_position(*f);
         let err = (ours - s.foot_pos[i]).norm();
-        assert!(err <= 1e-3, "foot {i}: model {ours} vs rapier {} ({err} m)", s.foot_pos[i]);
+        assert!(
+            err <= 1e-3,
+            "foot {i}: model {ours} vs rapier {} ({err} m)",
+            s.foot_pos[i]
+        );
     }
 }
 
@@ -124,8 +159,14 @@ fn our_forward_kinematics_matches_rapier_after_random_torques() {
 /// model's forward dynamics (torques are exact link-torque pairs, not motors).
 #[test]
 fn explicit_joint_torques_are_exact_on_a_fixed_base() {
-    let desc = Arc::new(RobotDescription::load_with_base(Path::new("robots/go2"), BaseKind::Fixed).unwrap());
-    let opts = SimOptions { dt: 1e-4, ground: false, ..Default::default() };
+    let desc = Arc::new(
+        RobotDescription::load_with_base(Path::new("robots/go2"), BaseKind::Fixed).unwrap(),
+    );
+    let opts = SimOptions {
+        dt: 1e-4,
+        ground: false,
+        ..Default::default()
+    };
     let mut sim = Simulator::new(desc.clone(), opts).unwrap();
     let mut q = DVector::from_vec(desc.nominal_joints.clone());
     q[1] = 0.3; // lift the legs off the ground plane (base fixed at the origin)
@@ -142,6 +183,9 @@ fn explicit_joint_torques_are_exact_on_a_fixed_base() {
     let a_sim = &sim.state().v / 1e-4;
     let err = (&a_sim - &a_model).amax();
     let scale = a_model.amax();
-    assert!(err <= 0.02 * scale, "accelerations: sim {a_sim} vs model {a_model}");
+    assert!(
+        err <= 0.02 * scale,
+        "accelerations: sim {a_sim} vs model {a_model}"
+    );
     let _ = Actuation::Torque;
 }

@@ -55,13 +55,22 @@ mod tests {
     #[test]
     fn torque_commands_are_clamped_to_limits() {
         let mut out = [0.0; 3];
-        Actuation::Torque.torques(&[5.0, -50.0, f64::NAN], &[0.0; 3], &[0.0; 3], &[10.0; 3], &mut out);
+        Actuation::Torque.torques(
+            &[5.0, -50.0, f64::NAN],
+            &[0.0; 3],
+            &[0.0; 3],
+            &[10.0; 3],
+            &mut out,
+        );
         assert_eq!(out, [5.0, -10.0, 0.0]);
     }
 
     #[test]
     fn pd_commands_track_the_target() {
-        let act = Actuation::Pd { kp: vec![20.0, 20.0], kd: vec![1.0, 1.0] };
+        let act = Actuation::Pd {
+            kp: vec![20.0, 20.0],
+            kd: vec![1.0, 1.0],
+        };
         let mut out = [0.0; 2];
         act.torques(&[0.5, 0.0], &[0.0, 0.1], &[0.0, 2.0], &[100.0; 2], &mut out);
         assert!((out[0] - 10.0).abs() < 1e-12);

@@ -28,7 +28,10 @@ pub fn rot_from_rapier(r: Rotation) -> UnitQuaternion<f64> {
 
 /// nalgebra isometry to rapier pose.
 pub fn pose_to_rapier(p: &Isometry3<f64>) -> Pose {
-    Pose::from_parts(vec_to_rapier(&p.translation.vector), rot_to_rapier(&p.rotation))
+    Pose::from_parts(
+        vec_to_rapier(&p.translation.vector),
+        rot_to_rapier(&p.rotation),
+    )
 }
 
 /// rapier pose to nalgebra isometry.

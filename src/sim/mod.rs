@@ -17,7 +17,9 @@ mod termination;
 mod world;
 
 pub use actuation::Actuation;
-pub use episode::{run_episode, state_vectors, Controller, EpisodeOptions, EpisodeOutcome, TraceSample};
+pub use episode::{
+    run_episode, state_vectors, Controller, EpisodeOptions, EpisodeOutcome, TraceSample,
+};
 pub use options::SimOptions;
 pub use push::Push;
 pub use simulator::Simulator;

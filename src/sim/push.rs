@@ -44,7 +44,10 @@ impl Push {
         };
         let f: Vec<&str> = parts[2].split(',').collect();
         if f.len() != 3 {
-            return Err(format!("push `{text}`: force must be fx,fy,fz, got `{}`", parts[2]));
+            return Err(format!(
+                "push `{text}`: force must be fx,fy,fz, got `{}`",
+                parts[2]
+            ));
         }
         let push = Push {
             link: parts[0].to_string(),

@@ -52,7 +52,12 @@ impl Simulator {
                 return Err(SimError::Option {
                     key: "actuation.kp/kd",
                     expected: "one gain per joint",
-                    got: format!("{} kp and {} kd for {} joints", kp.len(), kd.len(), n_joints),
+                    got: format!(
+                        "{} kp and {} kd for {} joints",
+                        kp.len(),
+                        kd.len(),
+                        n_joints
+                    ),
                 });
             }
         }
@@ -138,7 +143,8 @@ impl Simulator {
         let nb = if w.floating { 7 } else { 0 };
         let nvb = if w.floating { 6 } else { 0 };
         if w.floating {
-            let rot = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]));
+            let rot =
+                UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]));
             let base = Isometry3::from_parts(Translation3::new(q[0], q[1], q[2]), rot);
             let pose = base * w.root_offset;
             w.physics.bodies[w.handles[0]].set_position(pose_to_rapier(&pose), true);
@@ -151,7 +157,9 @@ impl Simulator {
         let ndofs = mb.ndofs();
         let mut disp = vec![0.0f32; ndofs];
         for (j, &link) in w.joint_links.iter().enumerate() {
-            let l = mb.link(link).ok_or(SimError::Internal("joint link missing"))?;
+            let l = mb
+                .link(link)
+                .ok_or(SimError::Internal("joint link missing"))?;
             let current = l.joint().coords()[3];
             disp[l.assembly_id()] = (q[nb + j] as f32) - current;
         }
@@ -160,7 +168,9 @@ impl Simulator {
         {
             let mut gv = mb.generalized_velocity_mut();
             if w.floating {
-                let rot = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]));
+                let rot = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                    q[6], q[3], q[4], q[5],
+                ));
                 let lin_local = Vector3::new(v[0], v[1], v[2]);
                 let ang_local = Vector3::new(v[3], v[4], v[5]);
                 let ang_w = rot * ang_local;
@@ -201,9 +211,13 @@ impl Simulator {
         {
             let qj = self.state.joint_positions();
             let vj = &self.state.v.as_slice()[nvb..];
-            self.options
-                .actuation
-                .torques(command, qj, vj, &self.world.torque_limits, &mut self.torques);
+            self.options.actuation.torques(
+                command,
+                qj,
+                vj,
+                &self.world.torque_limits,
+                &mut self.torques,
+            );
         }
         self.apply_forces();
         self.world.physics.step();

@@ -21,7 +21,12 @@ impl PdHoldController {
     /// A PD hold at `target` with no feed-forward.
     pub fn new(target: Vec<f64>, kp: Vec<f64>, kd: Vec<f64>) -> Self {
         let n = target.len();
-        Self { target, kp, kd, feed_forward: vec![0.0; n] }
+        Self {
+            target,
+            kp,
+            kd,
+            feed_forward: vec![0.0; n],
+        }
     }
 }
 
@@ -30,7 +35,8 @@ impl Controller for PdHoldController {
         let q = state.joint_positions();
         let v = state.joint_velocities();
         for i in 0..command.len() {
-            command[i] = self.feed_forward[i] + self.kp[i] * (self.target[i] - q[i]) - self.kd[i] * v[i];
+            command[i] =
+                self.feed_forward[i] + self.kp[i] * (self.target[i] - q[i]) - self.kd[i] * v[i];
         }
         Ok(())
     }
@@ -51,7 +57,12 @@ impl<F: Fn(f64, &mut [f64]) + Send> PdTrajectoryController<F> {
     /// A tracker for `trajectory` with the given gains.
     pub fn new(trajectory: F, kp: Vec<f64>, kd: Vec<f64>) -> Self {
         let n = kp.len();
-        Self { trajectory, kp, kd, buffer: vec![0.0; n] }
+        Self {
+            trajectory,
+            kp,
+            kd,
+            buffer: vec![0.0; n],
+        }
     }
 }
 

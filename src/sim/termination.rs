@@ -135,10 +135,22 @@ mod tests {
     fn paper_thresholds() {
         let l = TerminationLimits::default();
         assert_eq!(l.check(&standing(0.3, 0.0, 0.0)), None);
-        assert_eq!(l.check(&standing(0.05, 0.0, 0.0)), Some(TerminationReason::BaseTooLow));
-        assert_eq!(l.check(&standing(1.2, 0.0, 0.0)), Some(TerminationReason::BaseTooHigh));
-        assert_eq!(l.check(&standing(0.3, 0.0, 0.6)), Some(TerminationReason::Pitch));
-        assert_eq!(l.check(&standing(0.3, 0.8, 0.0)), Some(TerminationReason::Roll));
+        assert_eq!(
+            l.check(&standing(0.05, 0.0, 0.0)),
+            Some(TerminationReason::BaseTooLow)
+        );
+        assert_eq!(
+            l.check(&standing(1.2, 0.0, 0.0)),
+            Some(TerminationReason::BaseTooHigh)
+        );
+        assert_eq!(
+            l.check(&standing(0.3, 0.0, 0.6)),
+            Some(TerminationReason::Pitch)
+        );
+        assert_eq!(
+            l.check(&standing(0.3, 0.8, 0.0)),
+            Some(TerminationReason::Roll)
+        );
         let mut s = standing(0.3, 0.0, 0.0);
         s.v[0] = f64::NAN;
         assert_eq!(l.check(&s), Some(TerminationReason::NonFinite));

@@ -48,7 +48,10 @@ impl BuiltWorld {
 }
 
 /// Builds the world for `desc` with `options`.
-pub(crate) fn build_world(desc: &RobotDescription, options: &SimOptions) -> Result<BuiltWorld, SimError> {
+pub(crate) fn build_world(
+    desc: &RobotDescription,
+    options: &SimOptions,
+) -> Result<BuiltWorld, SimError> {
     let model = &desc.model;
     let links = model.links();
     let floating = matches!(model.base_kind(), BaseKind::Floating);
@@ -59,8 +62,10 @@ pub(crate) fn build_world(desc: &RobotDescription, options: &SimOptions) -> Resu
     let ip = &mut physics.integration_parameters;
     ip.dt = options.dt as f32;
     ip.num_solver_iterations = options.solver_iterations;
-    ip.static_contact_softness =
-        SpringCoefficients::new(options.contact_frequency as f32, options.contact_damping_ratio as f32);
+    ip.static_contact_softness = SpringCoefficients::new(
+        options.contact_frequency as f32,
+        options.contact_damping_ratio as f32,
+    );
     ip.normalized_allowed_linear_error = 0.001;
 
     // Frame of each rapier body relative to its URDF link frame.
@@ -112,14 +117,16 @@ pub(crate) fn build_world(desc: &RobotDescription, options: &SimOptions) -> Resu
                     half_extents.z as f32,
                 ),
                 // URDF cylinders/capsules are along local z; rapier's capsule_z matches.
-                CollisionGeometry::Capsule { radius, half_length } => {
-                    ColliderBuilder::capsule_z(half_length as f32, radius as f32)
-                }
+                CollisionGeometry::Capsule {
+                    radius,
+                    half_length,
+                } => ColliderBuilder::capsule_z(half_length as f32, radius as f32),
                 // rapier cylinders are along local y: turn them onto z.
-                CollisionGeometry::Cylinder { radius, half_length } => {
-                    ColliderBuilder::cylinder(half_length as f32, radius as f32)
-                        .rotation(Vector::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0))
-                }
+                CollisionGeometry::Cylinder {
+                    radius,
+                    half_length,
+                } => ColliderBuilder::cylinder(half_length as f32, radius as f32)
+                    .rotation(Vector::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0)),
             };
             let col = shape
                 .density(0.0)
@@ -148,10 +155,17 @@ pub(crate) fn build_world(desc: &RobotDescription, options: &SimOptions) -> Resu
     order.sort();
     for &(j, child) in &order {
         let link = &links[child];
-        let joint = link.joint.as_ref().ok_or(SimError::Internal("joint lost"))?;
-        let parent = link.parent.ok_or(SimError::Internal("jointed link without parent"))?;
+        let joint = link
+            .joint
+            .as_ref()
+            .ok_or(SimError::Internal("joint lost"))?;
+        let parent = link
+            .parent
+            .ok_or(SimError::Internal("jointed link without parent"))?;
         let ra = rotation_x_to(&joint.axis);
-        let frame1 = offsets[parent].inverse() * joint.origin * Isometry3::from_parts(Default::default(), ra);
+        let frame1 = offsets[parent].inverse()
+            * joint.origin
+            * Isometry3::from_parts(Default::default(), ra);
         let frame2 = offsets[child].inverse() * Isometry3::from_parts(Default::default(), ra);
         let data = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
             .local_frame1(pose_to_rapier(&frame1))
@@ -209,9 +223,13 @@ pub(crate) fn build_world(desc: &RobotDescription, options: &SimOptions) -> Resu
 
     // Ground: a fixed half-space through z = 0.
     let ground_body = physics.insert_body(RigidBodyBuilder::fixed().build());
-    let mut ground_collider = ColliderBuilder::halfspace(nalgebra::Unit::new_unchecked(Vector::Z)).friction(friction).restitution(0.0);
+    let mut ground_collider = ColliderBuilder::halfspace(nalgebra::Unit::new_unchecked(Vector::Z))
+        .friction(friction)
+        .restitution(0.0);
     if !options.ground {
-        ground_collider = ground_collider.sensor(true).collision_groups(InteractionGroups::none());
+        ground_collider = ground_collider
+            .sensor(true)
+            .collision_groups(InteractionGroups::none());
     }
     let ground = physics.insert_collider(ground_collider.build(), Some(ground_body));
 
@@ -223,10 +241,15 @@ pub(crate) fn build_world(desc: &RobotDescription, options: &SimOptions) -> Resu
         })?;
         let frame = model.frame(id);
         let body = frame.body;
-        let offset = offsets[body].inverse() * nalgebra::Point3::from(frame.placement.translation.vector);
+        let offset =
+            offsets[body].inverse() * nalgebra::Point3::from(frame.placement.translation.vector);
         let collider = nearest_sphere(&physics, &colliders_of_body[body], &offset.coords)
             .ok_or_else(|| SimError::Build(format!("foot `{name}` has no sphere collider")))?;
-        feet.push(FootSite { body, offset_in_rapier_frame: offset.coords, collider });
+        feet.push(FootSite {
+            body,
+            offset_in_rapier_frame: offset.coords,
+            collider,
+        });
     }
 
     let torque_limits = desc.torque_limits.clone();
@@ -250,13 +273,29 @@ pub(crate) fn build_world(desc: &RobotDescription, options: &SimOptions) -> Resu
 }
 
 /// The ball collider of a body closest to a point of its frame (the foot sphere).
-fn nearest_sphere(physics: &PhysicsWorld, colliders: &[ColliderHandle], p: &Vector3<f64>) -> Option<ColliderHandle> {
+fn nearest_sphere(
+    physics: &PhysicsWorld,
+    colliders: &[ColliderHandle],
+    p: &Vector3<f64>,
+) -> Option<ColliderHandle> {
     colliders
         .iter()
         .filter(|h| physics.colliders[**h].shape().as_ball().is_some())
         .min_by(|a, b| {
-            let da = (vec_from_rapier(physics.colliders[**a].position_wrt_parent().map(|p| p.translation).unwrap_or_default()) - p).norm();
-            let db = (vec_from_rapier(physics.colliders[**b].position_wrt_parent().map(|p| p.translation).unwrap_or_default()) - p).norm();
+            let da = (vec_from_rapier(
+                physics.colliders[**a]
+                    .position_wrt_parent()
+                    .map(|p| p.translation)
+                    .unwrap_or_default(),
+            ) - p)
+                .norm();
+            let db = (vec_from_rapier(
+                physics.colliders[**b]
+                    .position_wrt_parent()
+                    .map(|p| p.translation)
+                    .unwrap_or_default(),
+            ) - p)
+                .norm();
             da.total_cmp(&db)
         })
         .copied()
