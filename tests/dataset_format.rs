@@ -199,10 +199,7 @@ fn schema_rejects_bad_specs() {
     let mut gains = spec();
     gains.gains.kp[3] = 0.0;
     let err = DatasetSchema::new(gains).unwrap_err().to_string();
-    assert!(
-        err.contains("FL_thigh_joint") || err.contains("joint"),
-        "{err}"
-    );
+    assert!(err.contains("FR_hip_joint"), "{err}");
     let mut short = spec();
     short.gains.kd.pop();
     assert!(matches!(
@@ -225,6 +222,9 @@ fn write_then_read_is_exact_and_in_schema_order() {
     let rows = write_sequential(&s, &[0, 1, 2, 3], tmp.path());
     let ds = Dataset::open(tmp.path()).unwrap();
     assert_eq!(ds.n_rows(), rows.len());
+    // The parquet file's own path opens the same dataset.
+    let same = Dataset::open(&tmp.path().join(PARQUET_FILE)).unwrap();
+    assert!(same.frame().equals(ds.frame()));
     let file_names: Vec<String> = ds
         .frame()
         .get_column_names()
@@ -256,9 +256,8 @@ fn write_then_read_is_exact_and_in_schema_order() {
         expected.extend(st.feet_b.iter().flatten());
         expected.extend(st.contact.iter().map(|&c| if c { 1.0 } else { 0.0 }));
         expected.extend(&row.tau);
-        for j in 0..12 {
-            let qpd = st.q[j] + (row.tau[j] + gains.kd[j] * st.dq[j]) / gains.kp[j];
-            expected.push(qpd);
+        for (j, tau) in row.tau.iter().enumerate() {
+            expected.push(st.q[j] + (tau + gains.kd[j] * st.dq[j]) / gains.kp[j]);
         }
         expected.extend(&row.goals);
         let got = &m[i * nc..(i + 1) * nc];
@@ -510,8 +509,8 @@ fn sample_state_expresses_feet_and_gravity_in_the_base_frame() {
     assert_eq!(s.dq[11], 3.0);
     assert_eq!(s.base_lin_vel_b, [0.5, 0.0, 0.0]);
     assert_eq!(s.base_ang_vel_b, [0.0, 0.0, -0.2]);
-    for k in 0..3 {
-        assert!((s.feet_b[2][k] - foot_b[k]).abs() < 1e-12);
+    for (a, b) in s.feet_b[2].iter().zip(foot_b.iter()) {
+        assert!((a - b).abs() < 1e-12);
     }
     // Pitched by 0.3 rad: gravity in base = R^T (0, 0, -1).
     let g = yaw.inverse() * Vector3::new(0.0, 0.0, -1.0);
