@@ -120,7 +120,7 @@ impl<'a> Recorder<'a> {
             n_gaits: self.schema.gaits().len(),
             phase,
         };
-        self.schema.write_goals(&inputs, &mut self.goals).map_err(|e| e.to_string())?;
+        crate::goal::write_blocks(&self.schema.spec().goal_blocks, &inputs, &mut self.goals, 0).map_err(|e| e.to_string())?;
         self.sample.fill_from(state).map_err(|e| e.to_string())?;
         for (i, t) in self.tau.iter_mut().enumerate() {
             // The torque the physics will apply: the simulator clamps the same way.
