@@ -8,7 +8,7 @@ use gaitlab::dataset::{
     foot_labels, inspect, ActionKind, ColumnRole, Dataset, DatasetError, DatasetSchema,
     DatasetWriter, PdGains, RowValues, SampleState, SchemaSpec, PARQUET_FILE, SIDECAR_FILE,
 };
-use gaitlab::goal::{preset, FeatureScaling, GoalBlock};
+use gaitlab::goal::{preset, FeatureScaling, FootSwitch, GoalBlock, GoalInputs};
 use gaitlab::sim::RobotState;
 use nalgebra::{DVector, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
@@ -520,5 +520,71 @@ fn sample_state_expresses_feet_and_gravity_in_the_base_frame() {
     assert!(matches!(
         small.fill_from(&state),
         Err(DatasetError::RowWidth { field: "q", .. })
+    ));
+}
+
+#[test]
+fn goals_are_written_in_the_schema_column_order() {
+    let s = schema();
+    // Foot i: switch k lands (k even) or lifts off, at 0.1 (k + 1) + 0.01 i s.
+    let switches: Vec<Vec<FootSwitch>> = (0..4)
+        .map(|i| {
+            (0..2)
+                .map(|k| FootSwitch {
+                    in_contact_after: k % 2 == 0,
+                    target_base: if k % 2 == 0 {
+                        [0.2 + i as f64, 0.1, -0.3]
+                    } else {
+                        [0.0; 3]
+                    },
+                    time_to_switch: 0.1 * (k + 1) as f64 + 0.01 * i as f64,
+                })
+                .collect()
+        })
+        .collect();
+    let inputs = GoalInputs {
+        switches: &switches,
+        command: [0.4, -0.1, 0.2],
+        gait_index: 1,
+        n_gaits: 2,
+        phase: 0.75,
+    };
+    let mut goals = vec![0.0; s.goal_width()];
+    s.write_goals(&inputs, &mut goals).unwrap();
+    let goal_cols: Vec<&str> = s
+        .columns_with_role(ColumnRole::Goal)
+        .into_iter()
+        .map(|c| c.name.as_str())
+        .collect();
+    let at = |n: &str| goals[goal_cols.iter().position(|c| *c == n).unwrap()];
+    assert_eq!(at("goal_contact0_RL_mode"), 1.0);
+    assert_eq!(at("goal_contact0_RL_target_x"), 2.2);
+    assert_eq!(at("goal_contact1_RL_mode"), 0.0);
+    assert_eq!(at("goal_contact1_FR_time"), 0.2 + 0.01);
+    assert_eq!(at("goal_cmd_vy"), -0.1);
+    assert_eq!((at("goal_gait_trot"), at("goal_gait_jump")), (0.0, 1.0));
+    assert_eq!(at("goal_phase"), 0.75);
+
+    let three_feet = &switches[..3];
+    let bad = GoalInputs {
+        switches: three_feet,
+        ..inputs
+    };
+    assert!(matches!(
+        s.write_goals(&bad, &mut goals),
+        Err(DatasetError::RowWidth {
+            expected: 4,
+            got: 3,
+            ..
+        })
+    ));
+    let one_switch: Vec<Vec<FootSwitch>> = switches.iter().map(|f| f[..1].to_vec()).collect();
+    let short = GoalInputs {
+        switches: &one_switch,
+        ..inputs
+    };
+    assert!(matches!(
+        s.write_goals(&short, &mut goals),
+        Err(DatasetError::Goal(_))
     ));
 }

@@ -162,6 +162,9 @@ pub enum DatasetError {
         /// First missing column.
         column: String,
     },
+    /// The expert's plan could not fill the goal blocks.
+    #[error("goal features: {0}")]
+    Goal(#[from] crate::goal::GoalError),
     /// A string column was asked for as numbers.
     #[error("column `{column}` is not numeric")]
     NotNumeric {

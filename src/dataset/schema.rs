@@ -5,7 +5,7 @@ use std::collections::HashMap;
 use serde::{Deserialize, Serialize};
 
 use super::DatasetError;
-use crate::goal::{block_width, Feature, FeatureScaling, GoalBlock};
+use crate::goal::{block_width, write_blocks, Feature, FeatureScaling, GoalBlock, GoalInputs};
 
 /// Storage type of a column in the parquet file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -401,6 +401,39 @@ impl DatasetSchema {
             .iter()
             .map(|b| block_width(b, self.n_feet(), self.spec.gaits.len()))
             .sum()
+    }
+
+    /// Writes the goal features of every stored block into `out` (length [`Self::goal_width`]),
+    /// ready for [`super::RowValues::goals`].
+    pub fn write_goals(
+        &self,
+        inputs: &GoalInputs<'_>,
+        out: &mut [f64],
+    ) -> Result<(), DatasetError> {
+        let checks = [
+            (
+                "goal inputs: switches (feet)",
+                self.n_feet(),
+                inputs.switches.len(),
+            ),
+            (
+                "goal inputs: n_gaits",
+                self.spec.gaits.len(),
+                inputs.n_gaits,
+            ),
+            ("goals", self.goal_width(), out.len()),
+        ];
+        for (field, expected, got) in checks {
+            if expected != got {
+                return Err(DatasetError::RowWidth {
+                    field,
+                    expected,
+                    got,
+                });
+            }
+        }
+        write_blocks(&self.spec.goal_blocks, inputs, out, 0)?;
+        Ok(())
     }
 
     /// The policy's state input: gravity in base (3), joint positions, base linear and angular
