@@ -158,7 +158,7 @@ impl DatasetWriter {
 
     /// Appends every row of `other` (same schema; no rollout may be in both).
     pub fn merge(&mut self, other: DatasetWriter) -> Result<(), DatasetError> {
-        if *self.schema != *other.schema {
+        if !Arc::ptr_eq(&self.schema, &other.schema) && *self.schema != *other.schema {
             return Err(DatasetError::MergeSchema);
         }
         if let Some(&r) = self.rollouts.intersection(&other.rollouts).next() {
