@@ -397,9 +397,9 @@ pub enum GoalBlock {
 pub enum GoalPreset {
     /// `contact`.
     Con,
-    /// `velocity + gait`.
+    /// `velocity + gait + phase` (the paper's Vel.+Gait).
     VelGait,
-    /// `velocity + gait + contact`.
+    /// `velocity + gait + phase + contact`.
     VelGaitCon,
     /// `contact + gait`.
     ConGait,
@@ -414,8 +414,8 @@ impl GoalPreset {
         use GoalBlock::*;
         match self {
             GoalPreset::Con => vec![Contact],
-            GoalPreset::VelGait => vec![Velocity, Gait],
-            GoalPreset::VelGaitCon => vec![Velocity, Gait, Contact],
+            GoalPreset::VelGait => vec![Velocity, Gait, Phase],
+            GoalPreset::VelGaitCon => vec![Velocity, Gait, Phase, Contact],
             GoalPreset::ConGait => vec![Contact, Gait],
         }
     }

@@ -45,7 +45,11 @@ pub struct CollectStage {
 /// The robot folder an experiment names.
 pub fn robot_dir(resolved: &Resolved) -> PathBuf {
     let r = &resolved.config.robot;
-    PathBuf::from(r.dir.clone().unwrap_or_else(|| format!("robots/{}", r.name)))
+    PathBuf::from(
+        r.dir
+            .clone()
+            .unwrap_or_else(|| format!("robots/{}", r.name)),
+    )
 }
 
 /// Gaits of the dataset: the rollout's gait names in sorted order (the one-hot layout).
@@ -80,10 +84,15 @@ impl CollectStage {
 
 fn robot_files(dir: &Path) -> Result<Vec<PathBuf>, StageError> {
     let mut out = Vec::new();
-    let entries = std::fs::read_dir(dir).map_err(|e| format!("robot folder {}: {e}", dir.display()))?;
+    let entries =
+        std::fs::read_dir(dir).map_err(|e| format!("robot folder {}: {e}", dir.display()))?;
     for e in entries {
-        let p = e.map_err(|e| format!("robot folder {}: {e}", dir.display()))?.path();
-        if p.extension().is_some_and(|x| x == "urdf" || x == "toml" || x == "srdf") {
+        let p = e
+            .map_err(|e| format!("robot folder {}: {e}", dir.display()))?
+            .path();
+        if p.extension()
+            .is_some_and(|x| x == "urdf" || x == "toml" || x == "srdf")
+        {
             out.push(p);
         }
     }
@@ -92,19 +101,27 @@ fn robot_files(dir: &Path) -> Result<Vec<PathBuf>, StageError> {
 }
 
 /// The dataset layout for a robot and gait list.
-pub fn dataset_schema(desc: &RobotDescription, gaits: &[String]) -> Result<DatasetSchema, StageError> {
+pub fn dataset_schema(
+    desc: &RobotDescription,
+    gaits: &[String],
+) -> Result<DatasetSchema, StageError> {
     Ok(DatasetSchema::new(SchemaSpec {
         robot: desc.name.clone(),
         joints: desc.model.joint_names().to_vec(),
         feet: foot_labels(&desc.feet),
         gaits: gaits.to_vec(),
         goal_blocks: vec![
-            GoalBlock::Contact { horizon: STORED_CONTACT_HORIZON },
+            GoalBlock::Contact {
+                horizon: STORED_CONTACT_HORIZON,
+            },
             GoalBlock::Velocity,
             GoalBlock::Gait,
             GoalBlock::Phase,
         ],
-        gains: PdGains { kp: desc.policy_kp.clone(), kd: desc.policy_kd.clone() },
+        gains: PdGains {
+            kp: desc.policy_kp.clone(),
+            kd: desc.policy_kd.clone(),
+        },
     })?)
 }
 
@@ -122,10 +139,19 @@ impl Stage for CollectStage {
     }
 
     fn modules(&self) -> Vec<String> {
-        ["robot", "sim", "gait", "expert", "goal", "dataset", "stages/collect", "stages/seeds.rs"]
-            .iter()
-            .map(|s| s.to_string())
-            .collect()
+        [
+            "robot",
+            "sim",
+            "gait",
+            "expert",
+            "goal",
+            "dataset",
+            "stages/collect",
+            "stages/seeds.rs",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
     }
 
     fn run(&self, ctx: &StageContext<'_>, out: &Path) -> Result<Summary, StageError> {
@@ -165,7 +191,10 @@ impl Stage for CollectStage {
         }
         let writer = DatasetWriter::merge_all(schema, parts)?;
         if writer.is_empty() {
-            return Err(format!("collect: every rollout failed ({discarded:?}); nothing to learn from").into());
+            return Err(format!(
+                "collect: every rollout failed ({discarded:?}); nothing to learn from"
+            )
+            .into());
         }
         let written = writer.finish(&out.join(DATASET_DIR))?;
         let n_discarded: usize = discarded.values().sum();
@@ -178,7 +207,10 @@ impl Stage for CollectStage {
             "wall_s": start.elapsed().as_secs_f64(),
             "segments": segments,
         });
-        std::fs::write(out.join("collect.json"), serde_json::to_vec_pretty(&report)?)?;
+        std::fs::write(
+            out.join("collect.json"),
+            serde_json::to_vec_pretty(&report)?,
+        )?;
         Ok(Summary::default()
             .metric("rows", written.rows as f64)
             .metric("rollouts_kept", kept as f64)
@@ -188,6 +220,12 @@ impl Stage for CollectStage {
 }
 
 /// The pipeline factory: one collect instance per experiment.
-pub fn instances(resolved: &Resolved, _made: &[StageInstance]) -> Result<Vec<StageInstance>, StageError> {
-    Ok(vec![StageInstance::new("collect", CollectStage::from_resolved(resolved)?)])
+pub fn instances(
+    resolved: &Resolved,
+    _made: &[StageInstance],
+) -> Result<Vec<StageInstance>, StageError> {
+    Ok(vec![StageInstance::new(
+        "collect",
+        CollectStage::from_resolved(resolved)?,
+    )])
 }

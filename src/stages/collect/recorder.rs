@@ -111,7 +111,8 @@ impl<'a> Recorder<'a> {
             .schema
             .gait_index(gait)
             .ok_or_else(|| format!("expert runs gait `{gait}`, which the dataset does not list"))?;
-        self.expert.goal_switches(state, self.contact_horizon, &mut self.switches);
+        self.expert
+            .goal_switches(state, self.contact_horizon, &mut self.switches);
         let seg = &self.segments[self.segment.unwrap_or(0)];
         let inputs = GoalInputs {
             switches: &self.switches,
@@ -120,7 +121,8 @@ impl<'a> Recorder<'a> {
             n_gaits: self.schema.gaits().len(),
             phase,
         };
-        crate::goal::write_blocks(&self.schema.spec().goal_blocks, &inputs, &mut self.goals, 0).map_err(|e| e.to_string())?;
+        crate::goal::write_blocks(&self.schema.spec().goal_blocks, &inputs, &mut self.goals, 0)
+            .map_err(|e| e.to_string())?;
         self.sample.fill_from(state).map_err(|e| e.to_string())?;
         for (i, t) in self.tau.iter_mut().enumerate() {
             // The torque the physics will apply: the simulator clamps the same way.
@@ -150,7 +152,12 @@ impl<'a> Recorder<'a> {
         self.last_phase = phase;
         if wrapped && state.t - self.last_snapshot >= every - 1e-9 {
             self.last_snapshot = state.t;
-            self.snapshots.push(Snapshot { t: state.t, q: state.q.clone(), v: state.v.clone(), contact: state.contact.clone() });
+            self.snapshots.push(Snapshot {
+                t: state.t,
+                q: state.q.clone(),
+                v: state.v.clone(),
+                contact: state.contact.clone(),
+            });
         }
     }
 }

@@ -52,13 +52,29 @@ pub fn run_rollout(ctx: &RolloutContext, index: u32, seed: u64) -> Result<Rollou
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let segments = sample_segments(&ctx.rollout, &mut rng);
     let duration = total_duration(&segments);
-    let mut result = RolloutResult { writer: DatasetWriter::new(ctx.schema.clone()), kept: 0, discarded: BTreeMap::new(), segments: segments.clone() };
+    let mut result = RolloutResult {
+        writer: DatasetWriter::new(ctx.schema.clone()),
+        kept: 0,
+        discarded: BTreeMap::new(),
+        segments: segments.clone(),
+    };
     let base_id = index * ROLLOUT_ID_STRIDE;
 
     // Nominal rollout from the nominal pose.
     let q0 = ctx.desc.nominal_q();
     let v0 = nalgebra::DVector::zeros(ctx.desc.model.nv());
-    let nominal = run_one(ctx, &segments, base_id, false, 0.0, &q0, &v0, duration, Some(ctx.rollout.perturb_every_s), &mut rng)?;
+    let nominal = run_one(
+        ctx,
+        &segments,
+        base_id,
+        false,
+        0.0,
+        &q0,
+        &v0,
+        duration,
+        Some(ctx.rollout.perturb_every_s),
+        &mut rng,
+    )?;
     let snapshots = match nominal {
         Outcome::Kept(writer, snapshots) => {
             result.writer.merge(writer).map_err(|e| e.to_string())?;
@@ -91,13 +107,18 @@ pub fn run_rollout(ctx: &RolloutContext, index: u32, seed: u64) -> Result<Rollou
             let p = match sampler.sample(&snap.q, &snap.v, &snap.contact, &mut rng) {
                 Ok(p) => p,
                 Err(e) => {
-                    *result.discarded.entry(format!("perturbation: {e}")).or_default() += 1;
+                    *result
+                        .discarded
+                        .entry(format!("perturbation: {e}"))
+                        .or_default() += 1;
                     continue;
                 }
             };
             let id = base_id + j;
             j += 1;
-            match run_one(ctx, &segments, id, true, snap.t, &p.q, &p.v, duration, None, &mut rng)? {
+            match run_one(
+                ctx, &segments, id, true, snap.t, &p.q, &p.v, duration, None, &mut rng,
+            )? {
                 Outcome::Kept(writer, _) => {
                     result.writer.merge(writer).map_err(|e| e.to_string())?;
                     result.kept += 1;
@@ -129,11 +150,19 @@ fn run_one(
 ) -> Result<Outcome, String> {
     let desc = &ctx.desc;
     let seg = &segments[segment_at(segments, t0)];
-    let expert = build_expert(desc, &ctx.expert, &seg.gait, [seg.vx, seg.vy, 0.0], ctx.contact_horizon).map_err(|e| e.to_string())?;
+    let expert = build_expert(
+        desc,
+        &ctx.expert,
+        &seg.gait,
+        [seg.vx, seg.vy, 0.0],
+        ctx.contact_horizon,
+    )
+    .map_err(|e| e.to_string())?;
     let mut sim = Simulator::new(desc.clone(), SimOptions::default()).map_err(|e| e.to_string())?;
     sim.set_state(q, v).map_err(|e| e.to_string())?;
     sim.set_time(t0);
-    sim.set_pushes(sample_pushes(&ctx.rollout, desc, t0, t_end, rng)).map_err(|e| e.to_string())?;
+    sim.set_pushes(sample_pushes(&ctx.rollout, desc, t0, t_end, rng))
+        .map_err(|e| e.to_string())?;
     let mut recorder = Recorder::new(
         expert,
         segments,
@@ -166,19 +195,35 @@ fn run_one(
 
 /// Random pushes on the base: in each second, with the configured probability, one push of the
 /// configured force in a random horizontal direction at a random instant.
-fn sample_pushes(rollout: &RolloutSection, desc: &RobotDescription, t0: f64, t_end: f64, rng: &mut ChaCha8Rng) -> Vec<Push> {
+fn sample_pushes(
+    rollout: &RolloutSection,
+    desc: &RobotDescription,
+    t0: f64,
+    t_end: f64,
+    rng: &mut ChaCha8Rng,
+) -> Vec<Push> {
     let p = &rollout.pushes;
     if p.probability <= 0.0 || p.force_n <= 0.0 {
         return Vec::new();
     }
-    let base = desc.model.links().first().map(|l| l.name.clone()).unwrap_or_default();
+    let base = desc
+        .model
+        .links()
+        .first()
+        .map(|l| l.name.clone())
+        .unwrap_or_default();
     let mut out = Vec::new();
     let mut t = t0;
     while t < t_end {
         if rng.gen::<f64>() < p.probability {
             let start = t + rng.gen::<f64>();
             let a = rng.gen::<f64>() * std::f64::consts::TAU;
-            out.push(Push { link: base.clone(), start, duration: p.duration_s, force: [p.force_n * a.cos(), p.force_n * a.sin(), 0.0] });
+            out.push(Push {
+                link: base.clone(),
+                start,
+                duration: p.duration_s,
+                force: [p.force_n * a.cos(), p.force_n * a.sin(), 0.0],
+            });
         }
         t += 1.0;
     }

@@ -44,7 +44,12 @@ pub fn sample_segments(rollout: &RolloutSection, rng: &mut impl Rng) -> Vec<Segm
                 }
                 pick -= w;
             }
-            Segment { vx, vy, duration, gait }
+            Segment {
+                vx,
+                vy,
+                duration,
+                gait,
+            }
         })
         .collect()
 }

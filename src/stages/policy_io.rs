@@ -1,0 +1,72 @@
+//! The policy's input and output columns for a goal representation: the one definition the
+//! train stage (reading dataset columns) and the eval stage (building observations online)
+//! share.
+
+use crate::config::schema::{ActionKind as ConfigAction, GoalBlock as ConfigBlock, GoalSpec};
+use crate::dataset::{ActionKind as DatasetAction, DatasetSchema};
+use crate::goal::{FeatureScaling, GoalBlock};
+use crate::policy::{ActionKind, FeatureGroup, InputLayout, OutputLayout};
+
+use super::StageError;
+
+/// The goal blocks of a `[goals]` entry.
+pub fn goal_blocks(spec: &GoalSpec) -> Vec<GoalBlock> {
+    spec.blocks
+        .iter()
+        .map(|b| match b {
+            ConfigBlock::Contact => GoalBlock::Contact {
+                horizon: spec.contact_horizon as usize,
+            },
+            ConfigBlock::Velocity => GoalBlock::Velocity,
+            ConfigBlock::Gait => GoalBlock::Gait,
+            ConfigBlock::Phase => GoalBlock::Phase,
+        })
+        .collect()
+}
+
+/// Input columns (state features, then goal features) with their scaling, for `blocks`.
+pub fn input_columns(
+    schema: &DatasetSchema,
+    blocks: &[GoalBlock],
+) -> Result<Vec<(String, FeatureScaling)>, StageError> {
+    let mut out: Vec<(String, FeatureScaling)> = schema
+        .policy_state_features()
+        .into_iter()
+        .map(|f| (f.name, f.scaling))
+        .collect();
+    for f in schema.goal_features(blocks)? {
+        out.push((f.name, f.scaling));
+    }
+    Ok(out)
+}
+
+/// The stored input layout: one group per feature, named after its dataset column.
+pub fn input_layout(columns: &[(String, FeatureScaling)]) -> Result<InputLayout, StageError> {
+    let groups = columns
+        .iter()
+        .map(|(name, s)| match s {
+            FeatureScaling::Normalised => FeatureGroup::normalised(name.clone(), 1),
+            FeatureScaling::Raw => FeatureGroup::raw(name.clone(), 1),
+        })
+        .collect();
+    Ok(InputLayout::new(groups)?)
+}
+
+/// Action columns and output layout for the `[network] action` kind.
+pub fn output_columns(
+    schema: &DatasetSchema,
+    action: ConfigAction,
+) -> Result<(Vec<String>, OutputLayout), StageError> {
+    let (cols, kind) = match action {
+        ConfigAction::Torque => (
+            schema.action_columns(DatasetAction::Torque),
+            ActionKind::Torque,
+        ),
+        ConfigAction::Pd => (
+            schema.action_columns(DatasetAction::PdTarget),
+            ActionKind::Pd,
+        ),
+    };
+    let layout = OutputLayout::new(cols.clone(), kind)?;
+    Ok((cols, layout))
+}

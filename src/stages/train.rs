@@ -1,0 +1,198 @@
+//! The train stage: one goal-conditioned MLP per `[goals]` entry and seed, fitted to the
+//! expert's actions by behaviour cloning.
+//!
+//! Output: `policy/` (safetensors weights + layouts, see src/policy), `curve.parquet`/`.csv`
+//! (epoch, train_loss, val_loss, seconds) and `train.json` (policy, seed, blocks, losses).
+
+use std::path::Path;
+
+use serde_json::json;
+
+use crate::config::schema::{GoalSpec, Loss, NetworkSection, TrainSection};
+use crate::config::Resolved;
+use crate::dataset::Dataset;
+use crate::engine::stage::{Stage, StageContext, StageError, StageInstance, Summary};
+use crate::policy::{train_with_progress, BcDataset, LossKind, NetworkConfig, TrainConfig};
+
+use super::collect::DATASET_DIR;
+use super::policy_io::{goal_blocks, input_columns, input_layout, output_columns};
+use super::table::{Table, Values};
+
+/// Folder of the trained policy inside the stage output.
+pub const POLICY_DIR: &str = "policy";
+
+/// Training of one policy for one seed.
+pub struct TrainStage {
+    params: serde_json::Value,
+    policy: String,
+    goal: GoalSpec,
+    network: NetworkSection,
+    train: TrainSection,
+    seed: u64,
+}
+
+impl TrainStage {
+    /// The stage for goal `policy` and `seed` of a resolved experiment.
+    pub fn new(resolved: &Resolved, policy: &str, seed: u64) -> Result<Self, StageError> {
+        let cfg = &resolved.config;
+        let goal = cfg
+            .goals
+            .get(policy)
+            .cloned()
+            .ok_or_else(|| format!("no goal `{policy}` in [goals]"))?;
+        let mut params = resolved.subset(&["network", "train", &format!("goals.{policy}")]);
+        params["policy"] = json!(policy);
+        Ok(Self {
+            params,
+            policy: policy.to_string(),
+            goal,
+            network: cfg.network.clone(),
+            train: cfg.train.clone(),
+            seed,
+        })
+    }
+}
+
+impl Stage for TrainStage {
+    fn name(&self) -> &str {
+        "train"
+    }
+
+    fn version(&self) -> u32 {
+        1
+    }
+
+    fn params(&self) -> serde_json::Value {
+        self.params.clone()
+    }
+
+    fn modules(&self) -> Vec<String> {
+        [
+            "policy",
+            "goal",
+            "dataset",
+            "stages/train.rs",
+            "stages/policy_io.rs",
+            "stages/table.rs",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+    }
+
+    fn run(&self, ctx: &StageContext<'_>, out: &Path) -> Result<Summary, StageError> {
+        let collect = ctx
+            .upstream_of("collect")
+            .next()
+            .ok_or("train needs a collect stage upstream")?;
+        let ds = Dataset::open(&collect.dir.join(DATASET_DIR))?;
+        let schema = ds.schema();
+        let blocks = goal_blocks(&self.goal);
+        let inputs = input_columns(schema, &blocks)?;
+        let layout = input_layout(&inputs)?;
+        let (action_cols, out_layout) = output_columns(schema, self.network.action)?;
+        let names: Vec<&str> = inputs.iter().map(|(n, _)| n.as_str()).collect();
+        let (x, n_rows, d) = ds.matrix::<f64, _>(&names)?;
+        let (y, _, a) = ds.matrix::<f64, _>(&action_cols)?;
+        let rollout: Vec<u64> = ds.rollout_column()?.into_iter().map(u64::from).collect();
+        let data = BcDataset::new(x, d, y, a, rollout)?;
+        let network = NetworkConfig {
+            hidden: self.network.hidden.iter().map(|h| *h as usize).collect(),
+        };
+        let config = TrainConfig {
+            learning_rate: self.train.lr,
+            weight_decay: self.train.weight_decay,
+            batch_size: self.train.batch_size as usize,
+            epochs: self.train.epochs as usize,
+            loss: match self.train.loss {
+                Loss::L1 => LossKind::L1,
+                Loss::Mse => LossKind::Mse,
+                Loss::SmoothL1 => LossKind::SmoothL1,
+            },
+            validation_fraction: self.train.val_fraction,
+            patience: self.train.early_stopping_patience.map(|p| p as usize),
+            seed: self.seed,
+            threads: 1,
+            show_progress: false,
+            ..TrainConfig::default()
+        };
+        let bar = ctx.progress(config.epochs as u64, &format!("epochs ({n_rows} rows)"));
+        let outcome = train_with_progress(&data, &layout, &out_layout, &network, &config, &bar)?;
+        bar.finish_and_clear();
+        outcome.checkpoint.save(&out.join(POLICY_DIR))?;
+        let curve = &outcome.curve;
+        Table::new()
+            .column(
+                "epoch",
+                Values::U32(curve.iter().map(|e| e.epoch as u32).collect()),
+            )
+            .column(
+                "train_loss",
+                Values::F64(curve.iter().map(|e| e.train_loss).collect()),
+            )
+            .column(
+                "val_loss",
+                Values::F64(
+                    curve
+                        .iter()
+                        .map(|e| e.val_loss.unwrap_or(f64::NAN))
+                        .collect(),
+                ),
+            )
+            .column(
+                "seconds",
+                Values::F64(curve.iter().map(|e| e.seconds).collect()),
+            )
+            .write(out, "curve")?;
+        let last = curve.last();
+        let best_val = curve
+            .iter()
+            .filter_map(|e| e.val_loss)
+            .fold(f64::INFINITY, f64::min);
+        let info = json!({
+            "policy": self.policy,
+            "seed": self.seed,
+            "blocks": blocks.iter().map(|b| b.name()).collect::<Vec<_>>(),
+            "contact_horizon": self.goal.contact_horizon,
+            "inputs": inputs.len(),
+            "outputs": a,
+            "rows": n_rows,
+            "final_train_loss": last.map(|e| e.train_loss),
+            "final_val_loss": last.and_then(|e| e.val_loss),
+            "best_val_loss": best_val.is_finite().then_some(best_val),
+            "seconds": last.map(|e| e.seconds),
+        });
+        std::fs::write(out.join("train.json"), serde_json::to_vec_pretty(&info)?)?;
+        let mut s = Summary::default().metric("rows", n_rows as f64);
+        if let Some(e) = last {
+            s = s.metric("final_train_loss", e.train_loss);
+        }
+        if best_val.is_finite() {
+            s = s.metric("best_val_loss", best_val);
+        }
+        Ok(s)
+    }
+}
+
+/// The pipeline factory: one train instance per goal × seed, after collect.
+pub fn instances(
+    resolved: &Resolved,
+    made: &[StageInstance],
+) -> Result<Vec<StageInstance>, StageError> {
+    let collect = made
+        .iter()
+        .find(|i| i.stage.name() == "collect")
+        .ok_or("train needs collect")?;
+    let mut out = Vec::new();
+    for policy in resolved.config.goals.keys() {
+        for &seed in &resolved.config.experiment.seeds {
+            let stage = TrainStage::new(resolved, policy, seed)?;
+            out.push(
+                StageInstance::new(format!("train/{policy}/seed{seed}"), stage)
+                    .after(collect.id.clone())
+                    .seed(seed),
+            );
+        }
+    }
+    Ok(out)
+}
