@@ -1,1 +1,10 @@
-//! Evaluation grids, closed-loop episodes and metrics.
+//! Evaluation: grids of commanded episodes, trained policies in closed loop, the paper's metrics.
+
+pub mod grid;
+pub mod metrics;
+pub mod observation;
+pub mod policy_controller;
+
+pub use grid::{expand_grid, EpisodeSpec};
+pub use metrics::{in_range, scaled_error};
+pub use policy_controller::{PolicyController, PolicyControllerError};

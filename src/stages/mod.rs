@@ -2,6 +2,7 @@
 //! registered in order by [`register`].
 
 pub mod collect;
+pub mod eval;
 pub mod policy_io;
 mod seeds;
 pub mod table;
@@ -17,4 +18,5 @@ pub fn register(pipeline: Pipeline) -> Pipeline {
     pipeline
         .stage("collect", collect::instances)
         .stage("train", train::instances)
+        .stage("eval", eval::instances)
 }

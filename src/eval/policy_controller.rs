@@ -1,0 +1,150 @@
+//! A trained policy in closed loop: observation from the simulated state, goal blocks from the
+//! same contact planner the expert uses (no MPC solve), action from the MLP.
+
+use crate::dataset::{DatasetSchema, SampleState};
+use crate::expert::quadruped::planner::quadruped_gait;
+use crate::expert::quadruped::planner::{switches_from_plan, ContactPlanner};
+use crate::goal::{write_blocks, FootSwitch, GoalBlock, GoalInputs};
+use crate::policy::Policy;
+use crate::sim::{Controller, RobotState};
+
+use super::observation::{state_width, write_state_features};
+
+/// Why a policy controller cannot be assembled.
+#[derive(Debug, thiserror::Error)]
+pub enum PolicyControllerError {
+    /// The checkpoint's input layout is not what this observation builder writes.
+    #[error("policy inputs do not match the observation: {0}")]
+    Layout(String),
+    /// A gait the planner does not know.
+    #[error("unknown gait `{0}`")]
+    Gait(String),
+}
+
+/// Policy + planner, one per episode.
+pub struct PolicyController {
+    policy: Policy,
+    planner: ContactPlanner,
+    blocks: Vec<GoalBlock>,
+    contact_k: usize,
+    gaits: Vec<String>,
+    command: [f64; 3],
+    n_state: usize,
+    sample: SampleState,
+    switches: Vec<Vec<FootSwitch>>,
+    obs: Vec<f64>,
+    action: Vec<f64>,
+}
+
+impl PolicyController {
+    /// Assembles the controller and checks that the policy's stored input names are the
+    /// schema's state features followed by `blocks`' goal features, in order.
+    pub fn new(
+        policy: Policy,
+        mut planner: ContactPlanner,
+        schema: &DatasetSchema,
+        blocks: Vec<GoalBlock>,
+        command: [f64; 3],
+        switches: &[(f64, String)],
+    ) -> Result<Self, PolicyControllerError> {
+        let mut expected: Vec<String> = schema
+            .policy_state_features()
+            .into_iter()
+            .map(|f| f.name)
+            .collect();
+        let goal = schema
+            .goal_features(&blocks)
+            .map_err(|e| PolicyControllerError::Layout(e.to_string()))?;
+        expected.extend(goal.into_iter().map(|f| f.name));
+        let got: Vec<String> = policy
+            .input_layout()
+            .groups()
+            .iter()
+            .map(|g| g.name.clone())
+            .collect();
+        if got != expected {
+            return Err(PolicyControllerError::Layout(format!(
+                "checkpoint has {} inputs [{}...], observation has {} [{}...]",
+                got.len(),
+                got.iter().take(3).cloned().collect::<Vec<_>>().join(", "),
+                expected.len(),
+                expected
+                    .iter()
+                    .take(3)
+                    .cloned()
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )));
+        }
+        let nf = schema.n_feet();
+        for (t, g) in switches {
+            let gait =
+                quadruped_gait(g, nf).ok_or_else(|| PolicyControllerError::Gait(g.clone()))?;
+            planner.request_switch(*t, gait);
+        }
+        let contact_k = blocks
+            .iter()
+            .map(|b| match b {
+                GoalBlock::Contact { horizon } => *horizon,
+                _ => 0,
+            })
+            .max()
+            .unwrap_or(0);
+        let n_state = state_width(schema.n_joints(), nf);
+        let width = policy.input_width();
+        let out = policy.output_width();
+        Ok(Self {
+            policy,
+            planner,
+            blocks,
+            contact_k,
+            gaits: schema.gaits().to_vec(),
+            command,
+            n_state,
+            sample: SampleState::zeros(schema.n_joints(), nf),
+            switches: vec![Vec::new(); nf],
+            obs: vec![0.0; width],
+            action: vec![0.0; out],
+        })
+    }
+
+    /// The observation of the last tick (for tests and debugging).
+    pub fn observation(&self) -> &[f64] {
+        &self.obs
+    }
+}
+
+impl Controller for PolicyController {
+    fn act(&mut self, state: &RobotState, command: &mut [f64]) -> Result<(), String> {
+        self.planner.update(state).map_err(|e| e.to_string())?;
+        self.sample.fill_from(state).map_err(|e| e.to_string())?;
+        write_state_features(&self.sample, &mut self.obs[..self.n_state]);
+        switches_from_plan(
+            self.planner.plan(),
+            self.planner.scheduler(),
+            state,
+            self.contact_k.max(1),
+            &mut self.switches,
+        );
+        let (gait, phase) = self.planner.gait_phase(state.t);
+        let gait_index = self
+            .gaits
+            .iter()
+            .position(|g| g == gait)
+            .ok_or_else(|| format!("policy was not trained on gait `{gait}`"))?;
+        let inputs = GoalInputs {
+            switches: &self.switches,
+            command: self.command,
+            gait_index,
+            n_gaits: self.gaits.len(),
+            phase,
+        };
+        write_blocks(&self.blocks, &inputs, &mut self.obs, self.n_state)
+            .map_err(|e| e.to_string())?;
+        self.policy
+            .try_act(&self.obs, &mut self.action)
+            .map_err(|e| e.to_string())?;
+        command.copy_from_slice(&self.action);
+        Ok(())
+    }
+}

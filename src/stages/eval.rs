@@ -1,0 +1,386 @@
+//! The eval stage: every `[[eval]]` grid in closed loop, once with the expert (the reference
+//! v̄_expert) and once per trained policy × seed, with the paper's metrics per episode.
+//!
+//! Output: `episodes.parquet`/`.csv` (columns in docs/report.md) and `eval.json`.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use rayon::prelude::*;
+use serde_json::json;
+
+use crate::config::schema::{ActionKind, EvalGrid, ExpertSection, GoalSpec};
+use crate::config::Resolved;
+use crate::engine::stage::{Stage, StageContext, StageError, StageInstance, Summary};
+use crate::eval::{expand_grid, in_range, scaled_error, EpisodeSpec, PolicyController};
+use crate::expert::{build_expert, build_planner};
+use crate::policy::Policy;
+use crate::robot::RobotDescription;
+use crate::sim::{
+    run_episode, Actuation, Controller, EpisodeOptions, SimOptions, Simulator, TerminationLimits,
+};
+
+use super::collect::{dataset_gaits, dataset_schema, robot_dir};
+use super::policy_io::goal_blocks;
+use super::table::{read_f64_columns, Table, Values};
+use super::train::POLICY_DIR;
+
+/// Who drives the robot in an eval instance.
+#[derive(Clone)]
+enum Driver {
+    Expert,
+    Policy {
+        name: String,
+        goal: GoalSpec,
+        seed: u64,
+        action: ActionKind,
+    },
+}
+
+/// One grid evaluated with one controller.
+pub struct EvalStage {
+    params: serde_json::Value,
+    robot_dir: PathBuf,
+    grid: EvalGrid,
+    expert: ExpertSection,
+    gaits: Vec<String>,
+    range: ([f64; 2], [f64; 2]),
+    driver: Driver,
+}
+
+struct EpisodeResult {
+    t_surv: f64,
+    termination: String,
+    v: [f64; 2],
+}
+
+impl EvalStage {
+    fn new(resolved: &Resolved, grid: &EvalGrid, driver: Driver) -> Result<Self, StageError> {
+        let cfg = &resolved.config;
+        let mut params = resolved.subset(&["robot", "expert"]);
+        params["eval"] = json!({ grid.name.clone(): serde_json::to_value(grid)? });
+        params["rollout"] =
+            json!({ "vx": cfg.rollout.vx, "vy": cfg.rollout.vy, "gaits": cfg.rollout.gaits });
+        let dir = robot_dir(resolved);
+        let mut files = serde_json::Map::new();
+        for name in ["robot.toml"] {
+            let f = dir.join(name);
+            files.insert(
+                f.display().to_string(),
+                json!(crate::engine::key::file_digest(&f)
+                    .map_err(|e| format!("{}: {e}", f.display()))?),
+            );
+        }
+        params["robot_files"] = serde_json::Value::Object(files);
+        if let Driver::Policy { name, action, .. } = &driver {
+            params["policy"] = json!(name);
+            params["network"] = json!({ "action": action });
+        }
+        Ok(Self {
+            params,
+            robot_dir: dir,
+            grid: grid.clone(),
+            expert: cfg.expert.clone(),
+            gaits: dataset_gaits(&cfg.rollout),
+            range: (cfg.rollout.vx, cfg.rollout.vy),
+            driver,
+        })
+    }
+
+    fn run_episode_with(
+        &self,
+        desc: &Arc<RobotDescription>,
+        spec: &EpisodeSpec,
+        policy: Option<&Policy>,
+    ) -> Result<EpisodeResult, String> {
+        let cmd = [spec.vx, spec.vy, 0.0];
+        let mut options = SimOptions::default();
+        let mut controller: Box<dyn Controller> = match (&self.driver, policy) {
+            (Driver::Policy { goal, action, .. }, Some(p)) => {
+                let blocks = goal_blocks(goal);
+                let k = blocks
+                    .iter()
+                    .map(|b| match b {
+                        crate::goal::GoalBlock::Contact { horizon } => *horizon,
+                        _ => 1,
+                    })
+                    .max()
+                    .unwrap_or(1);
+                let planner = build_planner(desc, &self.expert, &spec.gait, cmd, k)
+                    .map_err(|e| e.to_string())?;
+                let schema = dataset_schema(desc, &self.gaits).map_err(|e| e.to_string())?;
+                if *action == ActionKind::Pd {
+                    options.actuation = Actuation::Pd {
+                        kp: desc.policy_kp.clone(),
+                        kd: desc.policy_kd.clone(),
+                    };
+                }
+                Box::new(
+                    PolicyController::new(p.clone(), planner, &schema, blocks, cmd, &spec.switches)
+                        .map_err(|e| e.to_string())?,
+                )
+            }
+            _ => {
+                let mut e = build_expert(desc, &self.expert, &spec.gait, cmd, 1)
+                    .map_err(|e| e.to_string())?;
+                for (t, g) in &spec.switches {
+                    e.request_gait(*t, g)?;
+                }
+                Box::new(ExpertAsController(e))
+            }
+        };
+        let mut sim = Simulator::new(desc.clone(), options).map_err(|e| e.to_string())?;
+        sim.set_pushes(spec.pushes.clone())
+            .map_err(|e| e.to_string())?;
+        let opts = EpisodeOptions {
+            seconds: spec.seconds,
+            control_dt: desc.control_dt,
+            limits: TerminationLimits::from_description(desc),
+            ..EpisodeOptions::default()
+        };
+        let out = run_episode(&mut sim, controller.as_mut(), &opts).map_err(|e| e.to_string())?;
+        Ok(EpisodeResult {
+            t_surv: out.survived_s,
+            termination: out.termination.map(|r| r.to_string()).unwrap_or_default(),
+            v: out.mean_velocity,
+        })
+    }
+}
+
+/// `Box<dyn Expert>` as a plain controller.
+struct ExpertAsController(Box<dyn crate::expert::Expert>);
+
+impl Controller for ExpertAsController {
+    fn reset(&mut self, state: &crate::sim::RobotState) {
+        self.0.reset(state)
+    }
+    fn act(&mut self, state: &crate::sim::RobotState, command: &mut [f64]) -> Result<(), String> {
+        self.0.act(state, command)
+    }
+}
+
+impl Stage for EvalStage {
+    fn name(&self) -> &str {
+        "eval"
+    }
+
+    fn version(&self) -> u32 {
+        1
+    }
+
+    fn params(&self) -> serde_json::Value {
+        self.params.clone()
+    }
+
+    fn modules(&self) -> Vec<String> {
+        [
+            "robot",
+            "sim",
+            "gait",
+            "expert",
+            "goal",
+            "dataset",
+            "policy",
+            "eval",
+            "stages/eval.rs",
+            "stages/collect",
+            "stages/policy_io.rs",
+            "stages/table.rs",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+    }
+
+    fn run(&self, ctx: &StageContext<'_>, out: &Path) -> Result<Summary, StageError> {
+        let desc = Arc::new(RobotDescription::load(&self.robot_dir)?);
+        let base = desc
+            .model
+            .links()
+            .first()
+            .map(|l| l.name.clone())
+            .unwrap_or_default();
+        let specs = expand_grid(&self.grid, &base);
+        let (policy, name, seed) = match &self.driver {
+            Driver::Expert => (None, "expert".to_string(), 0u64),
+            Driver::Policy { name, seed, .. } => {
+                let train = ctx
+                    .upstream_of("train")
+                    .next()
+                    .ok_or("policy eval needs its train stage upstream")?;
+                (
+                    Some(Policy::load(&train.dir.join(POLICY_DIR))?),
+                    name.clone(),
+                    *seed,
+                )
+            }
+        };
+        let bar = ctx.progress(specs.len() as u64, "episodes");
+        let results: Vec<Result<EpisodeResult, String>> = specs
+            .par_iter()
+            .map(|s| {
+                let r = self.run_episode_with(&desc, s, policy.as_ref());
+                bar.inc(1);
+                r
+            })
+            .collect();
+        bar.finish_and_clear();
+        let results: Vec<EpisodeResult> = results.into_iter().collect::<Result<_, _>>()?;
+        let v_expert: Vec<[f64; 2]> = match &self.driver {
+            Driver::Expert => results.iter().map(|r| r.v).collect(),
+            Driver::Policy { .. } => {
+                let up = ctx
+                    .upstream_of("eval")
+                    .next()
+                    .ok_or("policy eval needs the expert eval of its grid upstream")?;
+                let cols = read_f64_columns(
+                    &up.dir.join("episodes.parquet"),
+                    &["v_policy_x", "v_policy_y"],
+                )?;
+                if cols[0].len() != specs.len() {
+                    return Err(format!(
+                        "expert eval has {} episodes, this grid {}",
+                        cols[0].len(),
+                        specs.len()
+                    )
+                    .into());
+                }
+                cols[0]
+                    .iter()
+                    .zip(&cols[1])
+                    .map(|(x, y)| [*x, *y])
+                    .collect()
+            }
+        };
+        let n = specs.len();
+        let eps: Vec<f64> = results
+            .iter()
+            .zip(&v_expert)
+            .zip(&specs)
+            .map(|((r, ve), s)| scaled_error(*ve, r.v, r.t_surv, s.seconds))
+            .collect();
+        let in_dist: Vec<bool> = specs
+            .iter()
+            .map(|s| in_range(s.vx, s.vy, self.range.0, self.range.1))
+            .collect();
+        Table::new()
+            .column("grid", Values::Str(vec![self.grid.name.clone(); n]))
+            .column("policy", Values::Str(vec![name.clone(); n]))
+            .column("seed", Values::U64(vec![seed; n]))
+            .column(
+                "gait",
+                Values::Str(specs.iter().map(|s| s.gait.clone()).collect()),
+            )
+            .column("vx", Values::F64(specs.iter().map(|s| s.vx).collect()))
+            .column("vy", Values::F64(specs.iter().map(|s| s.vy).collect()))
+            .column(
+                "episode",
+                Values::U32(specs.iter().map(|s| s.episode).collect()),
+            )
+            .column("in_distribution", Values::Bool(in_dist.clone()))
+            .column(
+                "switching",
+                Values::Bool(specs.iter().map(|s| !s.switches.is_empty()).collect()),
+            )
+            .column(
+                "t_surv",
+                Values::F64(results.iter().map(|r| r.t_surv).collect()),
+            )
+            .column(
+                "t_max",
+                Values::F64(specs.iter().map(|s| s.seconds).collect()),
+            )
+            .column(
+                "termination",
+                Values::Str(results.iter().map(|r| r.termination.clone()).collect()),
+            )
+            .column(
+                "v_policy_x",
+                Values::F64(results.iter().map(|r| r.v[0]).collect()),
+            )
+            .column(
+                "v_policy_y",
+                Values::F64(results.iter().map(|r| r.v[1]).collect()),
+            )
+            .column(
+                "v_expert_x",
+                Values::F64(v_expert.iter().map(|v| v[0]).collect()),
+            )
+            .column(
+                "v_expert_y",
+                Values::F64(v_expert.iter().map(|v| v[1]).collect()),
+            )
+            .column("scaled_error", Values::F64(eps.clone()))
+            .write(out, "episodes")?;
+        let survived = results
+            .iter()
+            .zip(&specs)
+            .filter(|(r, s)| r.t_surv >= s.seconds - 1e-9)
+            .count();
+        let survival = survived as f64 / n.max(1) as f64;
+        let mean_eps = eps.iter().sum::<f64>() / n.max(1) as f64;
+        let ood: Vec<usize> = (0..n).filter(|&i| !in_dist[i]).collect();
+        let ood_survival = if ood.is_empty() {
+            f64::NAN
+        } else {
+            ood.iter()
+                .filter(|&&i| results[i].t_surv >= specs[i].seconds - 1e-9)
+                .count() as f64
+                / ood.len() as f64
+        };
+        std::fs::write(
+            out.join("eval.json"),
+            serde_json::to_vec_pretty(
+                &json!({"grid": self.grid.name, "policy": name, "seed": seed, "episodes": n, "survival_rate": survival, "mean_scaled_error": mean_eps, "ood_survival_rate": ood_survival}),
+            )?,
+        )?;
+        let mut s = Summary::default()
+            .metric("survival_rate", survival)
+            .metric("mean_scaled_error", mean_eps);
+        if ood_survival.is_finite() {
+            s = s.metric("ood_survival_rate", ood_survival);
+        }
+        Ok(s)
+    }
+}
+
+/// The pipeline factory: per grid, the expert reference, then every policy × seed after its
+/// train instance and the grid's expert reference.
+pub fn instances(
+    resolved: &Resolved,
+    made: &[StageInstance],
+) -> Result<Vec<StageInstance>, StageError> {
+    let cfg = &resolved.config;
+    let mut out = Vec::new();
+    for grid in &cfg.eval {
+        let expert_id = format!("eval/{}/expert", grid.name);
+        out.push(StageInstance::new(
+            expert_id.clone(),
+            EvalStage::new(resolved, grid, Driver::Expert)?,
+        ));
+        for (policy, goal) in &cfg.goals {
+            for &seed in &cfg.experiment.seeds {
+                let train_id = format!("train/{policy}/seed{seed}");
+                if !made.iter().any(|i| i.id == train_id) {
+                    return Err(format!("eval needs {train_id}").into());
+                }
+                let driver = Driver::Policy {
+                    name: policy.clone(),
+                    goal: goal.clone(),
+                    seed,
+                    action: cfg.network.action,
+                };
+                out.push(
+                    StageInstance::new(
+                        format!("eval/{}/{policy}/seed{seed}", grid.name),
+                        EvalStage::new(resolved, grid, driver)?,
+                    )
+                    .after(train_id)
+                    .after(expert_id.clone())
+                    .seed(seed),
+                );
+            }
+        }
+    }
+    Ok(out)
+}
