@@ -2,7 +2,12 @@
 //! replanning. The SRB is rolled forward with the MPC's own prediction plus a small
 //! deterministic disturbance, so every solve sees a fresh state.
 //!
-//! Run: `cargo bench --bench mpc` (release profile).
+//! Also: the real-time factor of a 10 s expert episode on one core, and with the argument
+//! `grid` the issue-4 velocity grids (7 × 7 over vx ∈ [-0.1, 0.5], vy ∈ [-0.3, 0.3], 10 s, trot
+//! and jump) as markdown tables; `grid-ood` runs the wider range (vx up to 1.2, |vy| up to 0.6).
+//!
+//! Run: `cargo bench --bench mpc [-- grid|grid-ood]` or, sharing the release build,
+//! `cargo test --release --bench mpc [-- grid|grid-ood]`.
 
 use std::time::Duration;
 
@@ -73,7 +78,7 @@ fn run(cfg: SrbMpcConfig, replan_dt: f64, n_replans: usize, gait: Gait) -> Stats
                 stance_pos[i] = td.pos;
             }
         }
-        reference_trajectory(&x, &cmd, 0.3, cfg.horizon, cfg.dt, &mut reference);
+        reference_trajectory(&x, &cmd, 0.3, x.rpy.z, cfg.horizon, cfg.dt, &mut reference);
         let input = MpcInput {
             x0: x,
             reference: &reference,
@@ -132,7 +137,75 @@ fn report(name: &str, mut st: Stats) {
     );
 }
 
+fn go2() -> std::sync::Arc<gaitlab::robot::RobotDescription> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/go2");
+    std::sync::Arc::new(gaitlab::robot::RobotDescription::load(&dir).expect("robots/go2 loads"))
+}
+
+fn real_time_factor() {
+    use gaitlab::expert::quadruped::grid::{run_expert_episode, ExpertEpisode};
+    use gaitlab::expert::quadruped::ExpertConfig;
+    let desc = go2();
+    let cfg = ExpertConfig::for_robot(&desc).expect("config");
+    for gait in [Gait::trot(), Gait::jump()] {
+        let ep = ExpertEpisode {
+            gait: gait.clone(),
+            cmd: VelocityCommand {
+                vx: 0.3,
+                vy: 0.0,
+                yaw_rate: 0.0,
+            },
+            seconds: 10.0,
+            switches: Vec::new(),
+            pushes: Vec::new(),
+        };
+        let r = run_expert_episode(&desc, &cfg, &gaitlab::sim::SimOptions::default(), &ep)
+            .expect("episode");
+        println!(
+            "expert episode {:<5} 10 s: wall {:.2} s, real-time factor {:.1}x, survived {:.1} s, MPC median {:.3} ms p99 {:.3} ms",
+            gait.name,
+            r.wall_s,
+            r.survived_s / r.wall_s,
+            r.survived_s,
+            r.mpc.median_ms,
+            r.mpc.p99_ms
+        );
+    }
+}
+
+fn grids(ood: bool) {
+    use gaitlab::expert::quadruped::grid::{linspace, run_grid};
+    use gaitlab::expert::quadruped::ExpertConfig;
+    let desc = go2();
+    let cfg = ExpertConfig::for_robot(&desc).expect("config");
+    let (vx, vy) = if ood {
+        (linspace(-0.1, 1.2, 14), linspace(-0.6, 0.6, 7))
+    } else {
+        (linspace(-0.1, 0.5, 7), linspace(-0.3, 0.3, 7))
+    };
+    for gait in [Gait::trot(), Gait::jump()] {
+        let g = run_grid(
+            &desc,
+            &cfg,
+            &gaitlab::sim::SimOptions::default(),
+            &gait,
+            &vx,
+            &vy,
+            10.0,
+        )
+        .expect("grid");
+        println!("{}", g.to_markdown());
+    }
+}
+
 fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    if args.iter().any(|a| a == "grid") {
+        return grids(false);
+    }
+    if args.iter().any(|a| a == "grid-ood") {
+        return grids(true);
+    }
     let n = 2000;
     report(
         "trot 20 Hz, tol 1e-4 (default)",
@@ -156,4 +229,5 @@ fn main() {
     let mut loose = SrbMpcConfig::go2();
     loose.tolerance = 1e-3;
     report("trot 20 Hz, tol 1e-3", run(loose, 0.05, n, Gait::trot()));
+    real_time_factor();
 }

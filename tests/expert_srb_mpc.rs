@@ -59,7 +59,7 @@ fn solve(
         }
     }
     let mut reference = Vec::new();
-    reference_trajectory(&x0, &cmd, Z, cfg.horizon, cfg.dt, &mut reference);
+    reference_trajectory(&x0, &cmd, Z, x0.rpy.z, cfg.horizon, cfg.dt, &mut reference);
     let input = MpcInput {
         x0,
         reference: &reference,

@@ -18,12 +18,12 @@ use crate::robot::{
 use crate::sim::{Controller, RobotState};
 
 use super::foothold::{
-    plan_touchdowns, BaseMotion, FootholdConfig, PlannedTouchdown, VelocityCommand,
+    plan_touchdowns, predict_base, BaseMotion, FootholdConfig, PlannedTouchdown, VelocityCommand,
 };
 use super::plan::ContactPlan;
 use super::reference::reference_trajectory;
 use super::srb_mpc::{MpcError, MpcInput, SrbMpc, SrbMpcConfig, SrbState};
-use super::swing::SwingTrajectory;
+use super::swing::{SwingSample, SwingTrajectory};
 use super::whole_body::{FootTask, WholeBody, WholeBodyGains};
 
 /// Errors building the expert.
@@ -66,6 +66,11 @@ pub struct ExpertConfig {
     pub plan_switches: usize,
     /// Time reported for switches beyond the plan (s).
     pub time_cap: f64,
+    /// Largest rate of change of the commanded linear velocity the expert follows (m/s²);
+    /// commands are ramped from rest at this rate.
+    pub accel_limit: f64,
+    /// Largest rate of change of the commanded yaw rate (rad/s²).
+    pub yaw_accel_limit: f64,
 }
 
 impl ExpertConfig {
@@ -111,6 +116,8 @@ impl ExpertConfig {
             base_height: 0.30,
             plan_switches: 1,
             time_cap: 0.5,
+            accel_limit: 1.0,
+            yaw_accel_limit: 2.0,
         })
     }
 }
@@ -140,6 +147,11 @@ pub struct QuadrupedMpcExpert {
     scheduler: GaitScheduler,
     pending: Vec<(f64, Gait)>,
     cmd: VelocityCommand,
+    /// The command actually followed: `cmd` ramped at the acceleration limits.
+    cmd_now: VelocityCommand,
+    /// Desired heading: integral of the followed yaw rate from the initial yaw.
+    heading: f64,
+    t_last: f64,
     mpc: SrbMpc,
     whole_body: WholeBody,
     com_offset_z: f64,
@@ -149,6 +161,8 @@ pub struct QuadrupedMpcExpert {
     touchdowns: Vec<Vec<PlannedTouchdown>>,
     plan: Option<ContactPlan>,
     swing: Vec<Option<SwingTrajectory>>,
+    /// Whether each swing trajectory is planned in the base frame (flight phases).
+    swing_in_base: Vec<bool>,
     tasks: Vec<FootTask>,
     reference: Vec<SrbState>,
     knot_feet: Vec<Vector3<f64>>,
@@ -201,6 +215,9 @@ impl QuadrupedMpcExpert {
             initial_gait: gait,
             pending: Vec::new(),
             cmd,
+            cmd_now: VelocityCommand::default(),
+            heading: 0.0,
+            t_last: 0.0,
             mpc,
             whole_body,
             next_replan: 0.0,
@@ -209,6 +226,7 @@ impl QuadrupedMpcExpert {
             touchdowns: vec![Vec::new(); nf],
             plan: None,
             swing: vec![None; nf],
+            swing_in_base: vec![false; nf],
             tasks: Vec::with_capacity(nf),
             reference: Vec::with_capacity(n),
             knot_feet: vec![Vector3::zeros(); n * nf],
@@ -289,7 +307,12 @@ impl QuadrupedMpcExpert {
         let nf = self.desc.foot_frames.len();
         let com = center_of_mass(&self.model, &mut self.data, &state.q);
         let com_vel = center_of_mass_velocity(&self.model, &mut self.data, &state.q, &state.v);
-        let rpy = state.base_rpy();
+        let mut rpy = state.base_rpy();
+        // measured yaw unwrapped next to the desired heading
+        let dyaw = (rpy.z - self.heading + std::f64::consts::PI)
+            .rem_euclid(2.0 * std::f64::consts::PI)
+            - std::f64::consts::PI;
+        rpy.z = self.heading + dyaw;
         let x0 = SrbState {
             rpy,
             pos: com,
@@ -307,7 +330,7 @@ impl QuadrupedMpcExpert {
             &cfg.foothold,
             &self.scheduler,
             &base,
-            &self.cmd,
+            &self.cmd_now,
             t,
             horizon_t,
             cfg.time_cap,
@@ -337,8 +360,9 @@ impl QuadrupedMpcExpert {
         }
         reference_trajectory(
             &x0,
-            &self.cmd,
+            &self.cmd_now,
             cfg.base_height + self.com_offset_z,
+            self.heading,
             n,
             dt,
             &mut self.reference,
@@ -361,6 +385,9 @@ impl QuadrupedMpcExpert {
         }
         // retarget swing feet to the new footholds
         for i in 0..nf {
+            if self.swing_in_base[i] {
+                continue;
+            }
             if let (Some(tr), Some(td)) = (self.swing[i].as_mut(), self.touchdowns[i].first()) {
                 tr.end = td.pos;
             }
@@ -373,6 +400,9 @@ impl Controller for QuadrupedMpcExpert {
         self.scheduler = GaitScheduler::new(self.initial_gait.clone(), state.t, 0.0);
         self.next_replan = state.t;
         self.swing.iter_mut().for_each(|s| *s = None);
+        self.heading = state.base_rpy().z;
+        self.cmd_now = VelocityCommand::default();
+        self.t_last = state.t;
         self.started = true;
     }
 
@@ -381,6 +411,21 @@ impl Controller for QuadrupedMpcExpert {
             self.reset(state);
         }
         let t = state.t;
+        let dt_tick = (t - self.t_last).max(0.0);
+        self.t_last = t;
+        let step = |now: f64, target: f64, rate: f64| {
+            now + (target - now).clamp(-rate * dt_tick, rate * dt_tick)
+        };
+        self.cmd_now = VelocityCommand {
+            vx: step(self.cmd_now.vx, self.cmd.vx, self.cfg.accel_limit),
+            vy: step(self.cmd_now.vy, self.cmd.vy, self.cfg.accel_limit),
+            yaw_rate: step(
+                self.cmd_now.yaw_rate,
+                self.cmd.yaw_rate,
+                self.cfg.yaw_accel_limit,
+            ),
+        };
+        self.heading += self.cmd_now.yaw_rate * dt_tick;
         while self.pending.first().is_some_and(|(tr, _)| *tr <= t + 1e-9) {
             let (tr, g) = self.pending.remove(0);
             self.scheduler
@@ -416,12 +461,53 @@ impl Controller for QuadrupedMpcExpert {
                         .map(|p| p.pos)
                         .unwrap_or(state.foot_pos[i]);
                     let h = self.scheduler.swing_height(t);
-                    self.swing[i] =
-                        Some(SwingTrajectory::new(state.foot_pos[i], end, t, td - t, h));
+                    // In a flight phase (no foot on the ground) the trunk's roll inertia is a
+                    // fraction of the legs' about the hips: moving the feet sideways relative to
+                    // the trunk rolls it (conservation of angular momentum). So flight swings
+                    // are planned in the base frame, keeping each foot's lateral position; the
+                    // fore-aft target is the foothold relative to the predicted base.
+                    let flight = (0..nf).all(|j| !self.scheduler.in_stance(j, t));
+                    self.swing_in_base[i] = flight;
+                    let tr = if flight {
+                        let rot = state.base_orientation();
+                        let base = state.base_position();
+                        let start_b = rot.inverse() * (state.foot_pos[i] - base);
+                        let (pred, yaw) = predict_base(
+                            &BaseMotion {
+                                pos: base,
+                                yaw: self.heading,
+                                vel: Vector3::zeros(),
+                            },
+                            &self.cmd_now,
+                            td - t,
+                        );
+                        let d = end.xy() - pred;
+                        let (sn, cs) = yaw.sin_cos();
+                        let end_b = Vector3::new(
+                            cs * d.x + sn * d.y,
+                            start_b.y,
+                            -(self.cfg.base_height - self.cfg.foothold.ground_z),
+                        );
+                        SwingTrajectory::new(start_b, end_b, t, td - t, h)
+                    } else {
+                        SwingTrajectory::new(state.foot_pos[i], end, t, td - t, h)
+                    };
+                    self.swing[i] = Some(tr);
                 }
-                let s = self.swing[i]
+                let mut s = self.swing[i]
                     .map(|tr| tr.sample(t))
                     .ok_or("swing trajectory")?;
+                if self.swing_in_base[i] {
+                    let rot = state.base_orientation();
+                    let r = rot * s.pos;
+                    s = SwingSample {
+                        pos: state.base_position() + r,
+                        vel: state.base_linear_velocity_world()
+                            + state.base_angular_velocity_world().cross(&r)
+                            + rot * s.vel,
+                        acc: rot * s.acc,
+                    };
+                }
                 self.tasks.push(FootTask::Swing(s));
             }
         }

@@ -7,11 +7,13 @@ use super::srb_mpc::SrbState;
 
 /// Writes the references of knots 1 … n into `out`: COM moving under the command from its
 /// current position (exact arc), height `z_ref`, level roll and pitch, yaw advancing at the
-/// commanded rate, commanded linear and angular velocity.
+/// commanded rate from the desired heading `yaw0` (the integral of the commanded yaw rate, so
+/// yaw drift is pulled back), commanded linear and angular velocity.
 pub fn reference_trajectory(
     x0: &SrbState,
     cmd: &VelocityCommand,
     z_ref: f64,
+    yaw0: f64,
     n: usize,
     dt: f64,
     out: &mut Vec<SrbState>,
@@ -19,7 +21,7 @@ pub fn reference_trajectory(
     out.clear();
     let base = BaseMotion {
         pos: x0.pos,
-        yaw: x0.rpy.z,
+        yaw: yaw0,
         vel: x0.vel,
     };
     for k in 1..=n {

@@ -36,8 +36,8 @@ pub struct WholeBodyGains {
 impl Default for WholeBodyGains {
     fn default() -> Self {
         Self {
-            swing_kp: Vector3::new(500.0, 500.0, 500.0),
-            swing_kd: Vector3::new(12.0, 12.0, 12.0),
+            swing_kp: Vector3::new(150.0, 150.0, 150.0),
+            swing_kd: Vector3::new(7.5, 7.5, 7.5),
             joint_damping: 0.2,
             swing_feedforward: true,
         }
