@@ -1,0 +1,153 @@
+//! The smoke experiment through the whole DAG: collect → train → eval (→ plot), with the
+//! dataset read back and checked against what the expert planned.
+
+use std::path::{Path, PathBuf};
+
+use gaitlab::cli::{execute, pipeline::pipeline};
+use gaitlab::dataset::Dataset;
+
+fn run(results: &Path, extra: &[&str]) -> String {
+    let mut args = vec![
+        "gaitlab".to_string(),
+        "--results".into(),
+        results.display().to_string(),
+        "run".into(),
+        "experiments/smoke.toml".into(),
+        "--no-progress".into(),
+    ];
+    args.extend(extra.iter().map(|s| s.to_string()));
+    let mut out = Vec::new();
+    execute(args, &pipeline(), &mut out)
+        .unwrap_or_else(|e| panic!("smoke run failed: {e}\n{}", String::from_utf8_lossy(&out)));
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+fn entries(results: &Path, stage: &str) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(results.join("cache").join(stage))
+        .map(|d| {
+            d.filter_map(|e| e.ok())
+                .map(|e| e.path())
+                .filter(|p| p.join("manifest.json").exists())
+                .collect()
+        })
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
+fn dataset(results: &Path) -> Dataset {
+    let collect = entries(results, "collect");
+    assert_eq!(collect.len(), 1, "one collect entry: {collect:?}");
+    Dataset::open(&collect[0].join("out").join("dataset")).expect("dataset opens")
+}
+
+#[test]
+fn smoke_runs_the_whole_dag_and_a_rerun_is_a_no_op() {
+    let dir = tempfile::tempdir().unwrap();
+    let first = run(dir.path(), &[]);
+    assert!(first.contains("0 failed"), "{first}");
+    let second = run(dir.path(), &[]);
+    assert!(
+        second.contains("0 ran"),
+        "rerun must be all cache hits: {second}"
+    );
+
+    // Eval tables: the paper's metrics per episode, for the expert and each policy.
+    let evals = entries(dir.path(), "eval");
+    assert_eq!(evals.len(), 1 + 4, "expert + four policies: {evals:?}");
+    for e in &evals {
+        let csv = std::fs::read_to_string(e.join("out").join("episodes.csv")).unwrap();
+        let header = csv.lines().next().unwrap();
+        for col in [
+            "grid",
+            "policy",
+            "seed",
+            "gait",
+            "vx",
+            "vy",
+            "in_distribution",
+            "t_surv",
+            "t_max",
+            "termination",
+            "v_policy_x",
+            "v_expert_x",
+            "scaled_error",
+        ] {
+            assert!(
+                header.split(',').any(|h| h == col),
+                "missing column {col} in {header}"
+            );
+        }
+        assert_eq!(csv.lines().count(), 1 + 2, "two episodes per controller");
+    }
+}
+
+#[test]
+fn dataset_has_the_documented_schema_and_contact_goals_match_contact_flags() {
+    let dir = tempfile::tempdir().unwrap();
+    run(dir.path(), &["--only", "collect"]);
+    let ds = dataset(dir.path());
+    let schema = ds.schema();
+    assert_eq!(schema.n_joints(), 12);
+    assert_eq!(schema.n_feet(), 4);
+    assert_eq!(schema.policy_state_features().len(), 45);
+    assert!(ds.n_rows() > 100, "{} rows", ds.n_rows());
+    let rollouts = ds.rollout_ids().unwrap();
+    assert!(
+        rollouts.iter().any(|r| r % 1000 != 0),
+        "perturbed restarts present: {rollouts:?}"
+    );
+
+    // At each planned switch (time to switch below one sample), the measured contact flag
+    // must reach the planned mode within a short window after the switch time.
+    let t = ds.column_f64("t").unwrap();
+    let rid = ds.rollout_column().unwrap();
+    let mut events = 0;
+    let mut agree = 0;
+    for foot in ["FL", "FR", "RL", "RR"] {
+        let mode = ds
+            .column_f64(&format!("goal_contact0_{foot}_mode"))
+            .unwrap();
+        let tts = ds
+            .column_f64(&format!("goal_contact0_{foot}_time"))
+            .unwrap();
+        let contact = ds.column_f64(&format!("contact_{foot}")).unwrap();
+        for i in 0..t.len() {
+            if tts[i] > 0.005 {
+                continue;
+            }
+            let t_switch = t[i] + tts[i];
+            let rows: Vec<usize> = (i..t.len())
+                .take_while(|&j| rid[j] == rid[i] && t[j] <= t_switch + 0.04)
+                .filter(|&j| t[j] >= t_switch - 1e-9)
+                .collect();
+            if rows.is_empty() {
+                continue;
+            }
+            events += 1;
+            if rows.iter().any(|&j| contact[j] == mode[i]) {
+                agree += 1;
+            }
+        }
+    }
+    assert!(events >= 10, "only {events} planned switches seen");
+    assert!(
+        agree as f64 >= 0.9 * events as f64,
+        "{agree} of {events} planned switches reached by the measured contact flags"
+    );
+}
+
+#[test]
+fn collection_is_bit_identical_at_any_thread_count() {
+    let bytes = |threads: usize| {
+        let dir = tempfile::tempdir().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| run(dir.path(), &["--only", "collect"]));
+        let ds = dataset(dir.path());
+        std::fs::read(ds.parquet_path()).unwrap()
+    };
+    assert_eq!(bytes(1), bytes(2));
+}
