@@ -291,6 +291,7 @@ def to_mjcf(
     feet: list[str] | None = None,
     timestep: float = 0.001,
     integrator: str = "Euler",
+    cone: str = "pyramidal",
 ) -> str:
     """The MJCF text for a URDF; see the module docstring for the modelling choices."""
     name, links, joints = parse_urdf(urdf_text)
@@ -306,7 +307,7 @@ def to_mjcf(
 
     mj = ET.Element("mujoco", model=name)
     ET.SubElement(mj, "compiler", angle="radian", inertiafromgeom="false", autolimits="true")
-    ET.SubElement(mj, "option", timestep=f"{timestep:g}", integrator=integrator, gravity="0 0 -9.81")
+    ET.SubElement(mj, "option", timestep=f"{timestep:g}", integrator=integrator, cone=cone, gravity="0 0 -9.81")
     default = ET.SubElement(mj, "default")
     ET.SubElement(default, "joint", damping="0", armature="0", frictionloss="0")
     ET.SubElement(default, "geom", contype="2", conaffinity="0", condim="3", friction=f"{friction:g} 0 0")
@@ -373,12 +374,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--feet", default="", help="comma-separated foot link names (for --floor-contacts feet-base)")
     ap.add_argument("--timestep", type=float, default=0.001)
     ap.add_argument("--integrator", choices=["Euler", "implicitfast", "implicit", "RK4"], default="Euler")
+    ap.add_argument("--cone", choices=["pyramidal", "elliptic"], default="pyramidal", help="friction cone (MuJoCo default pyramidal)")
     args = ap.parse_args(argv)
     try:
         text = args.urdf.read_text()
         xml = to_mjcf(
             text, args.friction, args.fixed_base, args.floor_contacts,
-            [f for f in args.feet.split(",") if f], args.timestep, args.integrator,
+            [f for f in args.feet.split(",") if f], args.timestep, args.integrator, args.cone,
         )
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(xml)
