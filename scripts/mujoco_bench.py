@@ -15,9 +15,10 @@ Scenarios (--scenario):
          q0 + A sin(2 pi f t) on every joint. Bolt's fixed-base test.
 
 Every step: PD torques computed here (numpy), clamped to the URDF torque limits, written to the
-motor actuators, then one mj_step (1 kHz). Timing: `physics_steps_per_s` counts mj_step alone
-(what compares with a rapier step), `loop_steps_per_s` includes the Python controller and
-logging. Best and median over --repeats runs. One JSON line goes to stdout and to --out.
+motor actuators, then one mj_step (1 kHz). One logged run gives the metrics; then --repeats lean
+replays of the same trajectory (PD law only between steps) give the speed: `physics_steps_per_s`
+counts time inside mj_step alone (what compares with a rapier step), `loop_steps_per_s` includes
+the Python PD law. Best and median over the repeats. One JSON line goes to stdout and to --out.
 
 Usage:
   python scripts/mujoco_bench.py --robot robots/go2 --scenario stand --seconds 10 --out go2.json
@@ -185,15 +186,49 @@ def roll_pitch(quat_wxyz: np.ndarray) -> tuple[float, float]:
     return roll, pitch
 
 
-def run_once(sim: Sim, robot: Robot, args, base_z: float, ff: np.ndarray) -> dict:
-    """One scenario run; timing plus the metrics of this run."""
-    m = sim.model
-    d = mujoco.MjData(m)
-    d.qpos[:] = m.qpos0
+def initial_data(sim: Sim, robot: Robot, base_z: float) -> mujoco.MjData:
+    """Fresh data at the scenario's start state (nominal joints, base at base_z, at rest)."""
+    d = mujoco.MjData(sim.model)
+    d.qpos[:] = sim.model.qpos0
     if sim.floating:
         d.qpos[2] = base_z
     d.qpos[sim.qadr] = robot.q0
-    mujoco.mj_forward(m, d)
+    mujoco.mj_forward(sim.model, d)
+    return d
+
+
+def time_lean(sim: Sim, robot: Robot, args, base_z: float, ff: np.ndarray, steps: int) -> tuple[float, float, np.ndarray]:
+    """The same controlled run with nothing but the PD law between steps: (physics, loop) steps/s, final qpos.
+
+    Logging between steps (run_logged) evicts MuJoCo's data from the caches and slows mj_step
+    itself by ~20 %, so the speed figures come from this lean replay of the identical
+    (deterministic) trajectory.
+    """
+    m = sim.model
+    d = initial_data(sim, robot, base_z)
+    kp, kd, tau_max, qadr, dadr, act, q0 = robot.kp, robot.kd, sim.tau_max, sim.qadr, sim.dadr, sim.act, robot.q0
+    amp, omega, dt, fixed = args.amplitude, 2 * math.pi * args.frequency, m.opt.timestep, args.scenario == "fixed"
+    mj_step, clip, clock = mujoco.mj_step, np.clip, time.perf_counter_ns
+    step_ns = 0
+    loop_start = clock()
+    for i in range(steps):
+        if fixed:
+            wt = omega * i * dt
+            tau = ff + kp * (q0 + amp * math.sin(wt) - d.qpos[qadr]) + kd * (amp * omega * math.cos(wt) - d.qvel[dadr])
+        else:
+            tau = ff + kp * (q0 - d.qpos[qadr]) - kd * d.qvel[dadr]
+        d.ctrl[act] = clip(tau, -tau_max, tau_max)
+        t0 = clock()
+        mj_step(m, d)
+        step_ns += clock() - t0
+    loop_ns = clock() - loop_start
+    return steps / (step_ns * 1e-9), steps / (loop_ns * 1e-9), d.qpos.copy()
+
+
+def run_logged(sim: Sim, robot: Robot, args, base_z: float, ff: np.ndarray) -> dict:
+    """One scenario run with per-step logging: the contact-quality and termination metrics."""
+    m = sim.model
+    d = initial_data(sim, robot, base_z)
     n = int(round(args.seconds / m.opt.timestep))
     nf = len(sim.foot_sites)
     z_log = np.empty(n + 1)
@@ -249,6 +284,7 @@ def run_once(sim: Sim, robot: Robot, args, base_z: float, ff: np.ndarray) -> dic
                         break
     steps = i + 1
     loop_ns = clock() - loop_start
+    qpos_end = d.qpos.copy()
     mujoco.mj_forward(m, d)
     z_log, feet_log = z_log[: steps + 1], feet_log[: steps + 1]
     k1 = min(int(round(1.0 / m.opt.timestep)), steps)  # settle window: drift measured again from t = 1 s
@@ -257,8 +293,9 @@ def run_once(sim: Sim, robot: Robot, args, base_z: float, ff: np.ndarray) -> dic
     pen_end = -float(d.contact.dist[: d.ncon].min()) if d.ncon else 0.0
     out = {
         "steps": steps,
-        "physics_steps_per_s": steps / (step_ns * 1e-9),
-        "loop_steps_per_s": steps / (loop_ns * 1e-9),
+        "qpos_end": qpos_end,
+        "logged_physics_steps_per_s": steps / (step_ns * 1e-9),
+        "logged_loop_steps_per_s": steps / (loop_ns * 1e-9),
         "termination": termination,
         "finite": bool(np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()),
         "base_z_start_m": float(z_log[0]),
@@ -324,12 +361,16 @@ def main(argv: list[str] | None = None) -> int:
             if not sim.floating:
                 raise BenchError("--feedforward static needs a floating-base scenario (stand or drop)")
             ff = static_feedforward(sim, robot, z_touch)
-        runs = [run_once(sim, robot, args, base_z, ff) for _ in range(args.repeats)]
+        metrics = run_logged(sim, robot, args, base_z, ff)
+        runs = [time_lean(sim, robot, args, base_z, ff, metrics["steps"]) for _ in range(args.repeats)]
+        qpos_end = metrics.pop("qpos_end")
+        # The timed replays must be the logged trajectory, else the speed is of a different run.
+        replay_dev = max(float(np.abs(r[2] - qpos_end).max()) for r in runs)
     except (BenchError, OSError, ValueError) as exc:
         print(f"mujoco_bench: {exc}", file=sys.stderr)
         return 1
-    phys = sorted(r["physics_steps_per_s"] for r in runs)
-    loop = sorted(r["loop_steps_per_s"] for r in runs)
+    phys = sorted(r[0] for r in runs)
+    loop = sorted(r[1] for r in runs)
     dt = sim.model.opt.timestep
     result = {
         "robot": robot.name,
@@ -353,7 +394,8 @@ def main(argv: list[str] | None = None) -> int:
         "loop_steps_per_s": loop[-1],
         "real_time_factor": phys[-1] * dt,
         "loop_real_time_factor": loop[-1] * dt,
-        **{k: v for k, v in runs[0].items() if k not in ("physics_steps_per_s", "loop_steps_per_s")},
+        "replay_max_qpos_dev": replay_dev,
+        **metrics,
         "python": platform.python_version(),
         "numpy": np.__version__,
         "cpu": platform.processor() or platform.machine(),
