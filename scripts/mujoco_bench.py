@@ -178,6 +178,42 @@ def static_feedforward(sim: Sim, robot: Robot, base_z: float) -> np.ndarray:
     return g[sim.dadr] - jac[:, sim.dadr].T @ f
 
 
+def check_model(robot: Robot, configs: int = 20, seed: int = 0) -> dict:
+    """Our fixed-link merge against MuJoCo's own: the merged MJCF and one that keeps fixed-joint
+    links as welded child bodies must give the same mass matrix, bias forces and foot positions
+    at random configurations (joints uniform in their ranges, random base pose and velocity)."""
+    models = []
+    for merge in (True, False):
+        xml = to_mjcf(robot.urdf_text, robot.friction, None, "all", robot.feet, robot.dt, merge_fixed=merge)
+        models.append(mujoco.MjModel.from_xml_string(xml))
+    rng = np.random.default_rng(seed)
+    worst = {"mass_matrix": 0.0, "bias": 0.0, "foot_pos": 0.0, "total_mass": 0.0}
+    worst["total_mass"] = abs(float(models[0].body_subtreemass[1] - models[1].body_subtreemass[1]))
+    for _ in range(configs):
+        quat = rng.normal(size=4)
+        qpos = np.concatenate([rng.normal(size=3), quat / np.linalg.norm(quat), np.zeros(len(robot.joints))])
+        qvel = rng.normal(size=6 + len(robot.joints))
+        res = []
+        for m in models:
+            d = mujoco.MjData(m)
+            jids = [m.joint(n).id for n in robot.joints]
+            lo, hi = m.jnt_range[jids, 0], m.jnt_range[jids, 1]
+            qpos[7:] = lo + (hi - lo) * rng.random(len(jids)) if not res else qpos[7:]
+            d.qpos[:7] = qpos[:7]
+            d.qpos[m.jnt_qposadr[jids]] = qpos[7:]
+            d.qvel[:6] = qvel[:6]
+            d.qvel[m.jnt_dofadr[jids]] = qvel[6:]
+            mujoco.mj_forward(m, d)
+            mm = np.zeros((m.nv, m.nv))
+            mujoco.mj_fullM(m, d, mm)
+            res.append((mm, d.qfrc_bias.copy(), d.site_xpos[[m.site(f).id for f in robot.feet]].copy()))
+        worst["mass_matrix"] = max(worst["mass_matrix"], float(np.abs(res[0][0] - res[1][0]).max()))
+        worst["bias"] = max(worst["bias"], float(np.abs(res[0][1] - res[1][1]).max()))
+        worst["foot_pos"] = max(worst["foot_pos"], float(np.abs(res[0][2] - res[1][2]).max()))
+    return {"robot": robot.name, "check": "merged vs welded fixed links", "configs": configs,
+            "total_mass_kg": float(models[0].body_subtreemass[1]), "max_abs_diff": worst}
+
+
 def roll_pitch(quat_wxyz: np.ndarray) -> tuple[float, float]:
     """Roll and pitch (ZYX Euler) of a base->world quaternion."""
     w, x, y, z = quat_wxyz
@@ -337,6 +373,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--frequency", type=float, default=1.0, help="fixed: Hz")
     ap.add_argument("--stop-on-termination", action="store_true", help="drop: end the run at termination")
     ap.add_argument("--cpu", type=int, default=None, help="pin the process to this CPU")
+    ap.add_argument("--check-model", action="store_true", help="only cross-check the fixed-link merge and exit")
     ap.add_argument("--out", type=Path, default=None, help="write the JSON line here too")
     ap.add_argument("--save-mjcf", type=Path, default=None, help="write the generated MJCF here")
     args = ap.parse_args(argv)
@@ -346,6 +383,10 @@ def main(argv: list[str] | None = None) -> int:
         if args.cpu is not None:
             os.sched_setaffinity(0, {args.cpu})
         robot = load_robot(args.robot)
+        if args.check_model:
+            report = check_model(robot)
+            print(json.dumps(report))
+            return 0 if max(report["max_abs_diff"].values()) <= 1e-9 else 2
         if args.kp is not None:
             robot.kp[:] = args.kp
         if args.kd is not None:

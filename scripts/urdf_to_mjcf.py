@@ -243,8 +243,12 @@ class Body:
         return c, self.inertia_origin - self.mass * (np.dot(c, c) * np.eye(3) - np.outer(c, c))
 
 
-def build_tree(links: dict[str, Link], joints: list[Joint]) -> Body:
-    """Bodies after merging fixed joints, children in URDF file order (Pinocchio's joint order)."""
+def build_tree(links: dict[str, Link], joints: list[Joint], merge_fixed: bool = True) -> Body:
+    """Bodies after merging fixed joints, children in URDF file order (Pinocchio's joint order).
+
+    merge_fixed=False keeps fixed-joint links as jointless child bodies (MuJoCo welds them and does
+    the mass composition itself): a cross-check of the merge, see mujoco_bench.py --check-model.
+    """
     children: dict[str, list[Joint]] = {name: [] for name in links}
     has_parent = set()
     for j in joints:
@@ -264,7 +268,7 @@ def build_tree(links: dict[str, Link], joints: list[Joint]) -> Body:
         body.sites.append((link, pos))
         for j in children[link]:
             jpos, jrot = pos + rot @ j.pos, rot @ j.rot
-            if j.kind == "fixed":
+            if j.kind == "fixed" and merge_fixed:
                 visit(body, j.child, jpos, jrot)
             else:
                 child = Body(j.child, j, jpos, jrot)
@@ -292,10 +296,11 @@ def to_mjcf(
     timestep: float = 0.001,
     integrator: str = "Euler",
     cone: str = "pyramidal",
+    merge_fixed: bool = True,
 ) -> str:
     """The MJCF text for a URDF; see the module docstring for the modelling choices."""
     name, links, joints = parse_urdf(urdf_text)
-    root = build_tree(links, joints)
+    root = build_tree(links, joints, merge_fixed)
     feet = feet or []
     if floor_contacts not in ("all", "feet-base"):
         raise UrdfError(f"floor_contacts: expected 'all' or 'feet-base', got {floor_contacts!r}")
@@ -322,10 +327,10 @@ def to_mjcf(
         if not _is_identity(body.rot):
             attrs["quat"] = _fmt(matrix_to_quat(body.rot))
         el = ET.SubElement(parent_el, "body", attrs)
-        if body.joint is None:
+        if body is root:
             if fixed_base_height is None:
                 ET.SubElement(el, "freejoint", name="root")
-        else:
+        elif body.joint.kind != "fixed":
             j = body.joint
             jattrs = {"name": j.name, "type": "slide" if j.kind == "prismatic" else "hinge", "axis": _fmt(j.axis)}
             if j.kind != "continuous" and j.lower is not None and j.upper is not None:
@@ -333,7 +338,7 @@ def to_mjcf(
             ET.SubElement(el, "joint", jattrs)
             actuators.append(j)
         com, inertia = body.com_inertia()
-        if body.mass > 0 or body.joint is not None:
+        if body.mass > 0 or body.inertia_origin.any() or (body.joint is not None and body.joint.kind != "fixed"):
             i = inertia
             ET.SubElement(
                 el, "inertial", pos=_fmt(com), mass=f"{body.mass:.12g}",
@@ -343,7 +348,7 @@ def to_mjcf(
             gattrs = {"name": f"{src}_{s.kind}_{k}", "type": s.kind, "size": _fmt(s.size), "pos": _fmt(s.pos)}
             if not _is_identity(s.rot):
                 gattrs["quat"] = _fmt(matrix_to_quat(s.rot))
-            if floor_contacts == "feet-base" and src not in feet and body.joint is not None:
+            if floor_contacts == "feet-base" and src not in feet and body is not root:
                 gattrs["contype"] = gattrs["conaffinity"] = "0"
             ET.SubElement(el, "geom", gattrs)
         for src, p in body.sites:
