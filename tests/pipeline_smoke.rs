@@ -151,3 +151,63 @@ fn collection_is_bit_identical_at_any_thread_count() {
     };
     assert_eq!(bytes(1), bytes(2));
 }
+
+/// The observation the eval stage builds online must be the row the train stage reads.
+#[test]
+fn online_state_features_equal_the_dataset_columns_the_policy_trains_on() {
+    use gaitlab::dataset::SampleState;
+    use gaitlab::eval::observation::{state_width, write_state_features};
+    let dir = tempfile::tempdir().unwrap();
+    run(dir.path(), &["--only", "collect"]);
+    let ds = dataset(dir.path());
+    let schema = ds.schema();
+    let names: Vec<String> = schema
+        .policy_state_features()
+        .into_iter()
+        .map(|f| f.name)
+        .collect();
+    let (x, n, d) = ds.matrix::<f64, _>(&names).unwrap();
+    assert_eq!(d, state_width(12, 4));
+    let col = |c: &str| ds.column_f64(c).unwrap();
+    let joints = schema.spec().joints.clone();
+    let feet = schema.spec().feet.clone();
+    let g: Vec<Vec<f64>> = ["x", "y", "z"]
+        .iter()
+        .map(|a| col(&format!("gravity_b_{a}")))
+        .collect();
+    let lv: Vec<Vec<f64>> = ["x", "y", "z"]
+        .iter()
+        .map(|a| col(&format!("base_lin_vel_b_{a}")))
+        .collect();
+    let av: Vec<Vec<f64>> = ["x", "y", "z"]
+        .iter()
+        .map(|a| col(&format!("base_ang_vel_b_{a}")))
+        .collect();
+    let q: Vec<Vec<f64>> = joints.iter().map(|j| col(&format!("q_{j}"))).collect();
+    let dq: Vec<Vec<f64>> = joints.iter().map(|j| col(&format!("dq_{j}"))).collect();
+    let fb: Vec<Vec<Vec<f64>>> = feet
+        .iter()
+        .map(|f| {
+            ["x", "y", "z"]
+                .iter()
+                .map(|a| col(&format!("foot_{f}_b_{a}")))
+                .collect()
+        })
+        .collect();
+    let mut out = vec![0.0; d];
+    for r in (0..n).step_by(17) {
+        let mut s = SampleState::zeros(12, 4);
+        s.gravity_b = [g[0][r], g[1][r], g[2][r]];
+        s.base_lin_vel_b = [lv[0][r], lv[1][r], lv[2][r]];
+        s.base_ang_vel_b = [av[0][r], av[1][r], av[2][r]];
+        for j in 0..12 {
+            s.q[j] = q[j][r];
+            s.dq[j] = dq[j][r];
+        }
+        for f in 0..4 {
+            s.feet_b[f] = [fb[f][0][r], fb[f][1][r], fb[f][2][r]];
+        }
+        write_state_features(&s, &mut out);
+        assert_eq!(&out[..], &x[r * d..(r + 1) * d], "row {r}");
+    }
+}

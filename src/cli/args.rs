@@ -96,6 +96,9 @@ pub enum Command {
     Robot(RobotCommand),
     /// Run one closed-loop episode and report survival, velocity and contact statistics.
     Episode(super::episode_cmd::EpisodeArgs),
+    /// Datasets written by the collect stage.
+    #[command(subcommand)]
+    Dataset(DatasetCommand),
     // Inspection commands (`robot inspect`, `episode`, `dataset inspect`) go here: add a variant
     // with its arguments and a module `src/cli/<command>.rs` with a `run(args, out)` function,
     // dispatched in `src/cli/mod.rs::execute`.
@@ -114,5 +117,15 @@ pub enum RobotCommand {
         /// Print JSON.
         #[arg(long)]
         json: bool,
+    },
+}
+
+/// `gaitlab dataset ...`.
+#[derive(Debug, Subcommand)]
+pub enum DatasetCommand {
+    /// Rows, rollouts, per-gait counts and column statistics of a dataset.
+    Inspect {
+        /// Dataset folder (or its parquet file), e.g. results/cache/collect/<key>/out/dataset.
+        path: PathBuf,
     },
 }

@@ -187,6 +187,11 @@ where
             robot_cmd::inspect_robot(&episode_cmd::robot_dir(&dir), q.as_deref(), json, out)?;
         }
         Command::Episode(a) => episode_cmd::episode(&a, out)?,
+        Command::Dataset(args::DatasetCommand::Inspect { path }) => {
+            let report =
+                crate::dataset::inspect(&path).map_err(|e| CliError::Input(e.to_string()))?;
+            write!(out, "{report}")?;
+        }
         Command::Gc {
             experiments,
             dry_run,

@@ -499,12 +499,8 @@ pub enum ActionKind {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Activation {
-    /// max(0, x).
+    /// max(0, x), the paper's activation (the only one the policy module implements).
     Relu,
-    /// tanh(x).
-    Tanh,
-    /// Exponential linear unit.
-    Elu,
 }
 
 /// `[network]`.
