@@ -1,0 +1,80 @@
+//! The plot stage: turns the eval and train stages' tables into figures, summary tables and
+//! `report.md` (the work is in [`crate::stages::report`]; this file is the engine glue).
+//!
+//! Register it after eval, depending on every eval and train instance:
+//! ```ignore
+//! .stage("plot", |r, made| {
+//!     let mut inst = StageInstance::new("plot", Plot::new(&r.config));
+//!     for m in made.iter().filter(|m| m.stage.name() == "eval" || m.stage.name() == "train") {
+//!         inst = inst.after(m.id.clone());
+//!     }
+//!     Ok(vec![inst])
+//! })
+//! ```
+
+use std::path::{Path, PathBuf};
+
+use crate::config::Config;
+use crate::engine::{Stage, StageContext, StageError, Summary};
+
+use super::report::{render_report, ReportInputs, ReportParams};
+
+/// The plot/report stage with its params (`[plot]`, eval grids, goals, training range, ...).
+#[derive(Debug, Clone)]
+pub struct Plot {
+    params: ReportParams,
+}
+
+impl Plot {
+    /// The stage for a resolved configuration.
+    pub fn new(config: &Config) -> Self {
+        Self {
+            params: ReportParams::from_config(config),
+        }
+    }
+
+    /// The stage with explicit params.
+    pub fn from_params(params: ReportParams) -> Self {
+        Self { params }
+    }
+
+    /// Its params.
+    pub fn params_typed(&self) -> &ReportParams {
+        &self.params
+    }
+}
+
+impl Stage for Plot {
+    fn name(&self) -> &str {
+        "plot"
+    }
+
+    fn version(&self) -> u32 {
+        1
+    }
+
+    fn params(&self) -> serde_json::Value {
+        // Serialising plain config structs cannot fail; Null would still give a valid key.
+        serde_json::to_value(&self.params).unwrap_or(serde_json::Value::Null)
+    }
+
+    fn modules(&self) -> Vec<String> {
+        vec![
+            "stages/plot.rs".to_string(),
+            "stages/report".to_string(),
+            "plot".to_string(),
+        ]
+    }
+
+    fn run(&self, ctx: &StageContext<'_>, out: &Path) -> Result<Summary, StageError> {
+        let dirs = |stage: &str| -> Vec<PathBuf> {
+            ctx.upstream_of(stage).map(|u| u.dir.clone()).collect()
+        };
+        let inputs = ReportInputs {
+            params: self.params.clone(),
+            eval_dirs: dirs("eval"),
+            train_dirs: dirs("train"),
+        };
+        Ok(render_report(&inputs, out)?)
+    }
+}

@@ -1,0 +1,310 @@
+//! The paper's two out-of-distribution claims, checked against this run's numbers:
+//! (1) Con. keeps the largest survival region out of distribution;
+//! (2) Vel.+Gait+Con. is the worst out of distribution.
+//!
+//! The survival region of a policy on a grid is the share of its out-of-distribution cells
+//! (gait × vx × vy) in which at least half of the episodes (over seeds and repeats) survived
+//! T_max; it is what the T_surv rows of Fig. 6 show. Only learned policies are ranked (the
+//! expert is the reference). The episode survival rate with its 95 % interval is reported
+//! next to it, and whether the intervals of the two policies being compared overlap.
+
+use std::collections::BTreeMap;
+
+use crate::config::schema::GoalBlock;
+
+use super::episodes::Episode;
+use super::policies::{PolicyCatalog, EXPERT};
+use super::summary::SummaryRow;
+
+/// A cell counts as survived when at least this share of its episodes survived.
+pub const CELL_SURVIVAL_THRESHOLD: f64 = 0.5;
+
+/// Outcome of checking one claim on one grid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verdict {
+    /// The numbers agree with the claim.
+    Supported,
+    /// The numbers contradict the claim.
+    NotSupported,
+    /// The policy shares the extreme value with another policy.
+    Tied,
+    /// The run lacks what the claim needs (the policy, OOD episodes, a second policy).
+    NotTestable,
+}
+
+impl Verdict {
+    /// Text for the report.
+    pub fn text(self) -> &'static str {
+        match self {
+            Verdict::Supported => "supported",
+            Verdict::NotSupported => "not supported",
+            Verdict::Tied => "tied",
+            Verdict::NotTestable => "not testable",
+        }
+    }
+}
+
+/// Out-of-distribution numbers of one policy on one grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OodStats {
+    /// Policy name.
+    pub policy: String,
+    /// Display label.
+    pub label: String,
+    /// OOD cells whose episodes mostly survived.
+    pub cells_survived: usize,
+    /// OOD cells evaluated.
+    pub cells: usize,
+    /// `cells_survived / cells`.
+    pub region: f64,
+    /// OOD episodes.
+    pub episodes: u32,
+    /// Share of OOD episodes that survived.
+    pub survival_rate: f64,
+    /// 95 % interval of `survival_rate`.
+    pub survival_interval: (f64, f64),
+    /// Mean OOD scaled error ε.
+    pub error_mean: f64,
+}
+
+/// One claim checked on one grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClaimCheck {
+    /// 1 or 2.
+    pub number: u32,
+    /// The paper's statement.
+    pub statement: &'static str,
+    /// Grid the numbers come from.
+    pub grid: String,
+    /// Outcome.
+    pub verdict: Verdict,
+    /// The numbers behind the verdict, in words.
+    pub explanation: String,
+}
+
+/// The claims section: per grid with OOD episodes, the OOD table and both checks.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ClaimsReport {
+    /// Grid name -> OOD numbers of every learned policy, best region first.
+    pub ood: BTreeMap<String, Vec<OodStats>>,
+    /// The checks, grid by grid.
+    pub checks: Vec<ClaimCheck>,
+}
+
+const CLAIM_1: &str = "Con. keeps the largest survival region out of distribution.";
+const CLAIM_2: &str = "Vel.+Gait+Con. is the worst out of distribution.";
+
+/// Per grid and learned policy: OOD region and episode survival.
+pub fn ood_stats(
+    episodes: &[Episode],
+    by_policy: &[SummaryRow],
+    catalog: &PolicyCatalog,
+) -> BTreeMap<String, Vec<OodStats>> {
+    // (grid, policy) -> cell -> (survived, total)
+    type Cells = BTreeMap<(String, i64, i64), (usize, usize)>;
+    let mut cells: BTreeMap<(String, String), Cells> = BTreeMap::new();
+    for e in episodes
+        .iter()
+        .filter(|e| !e.in_distribution && e.policy != EXPERT)
+    {
+        // Micro-m/s keys: grid values are multiples of at least 1e-6 m/s.
+        let key = (
+            e.gait.clone(),
+            (e.vx * 1e6).round() as i64,
+            (e.vy * 1e6).round() as i64,
+        );
+        let c = cells
+            .entry((e.grid.clone(), e.policy.clone()))
+            .or_default()
+            .entry(key)
+            .or_default();
+        c.0 += usize::from(e.survived());
+        c.1 += 1;
+    }
+    let mut out: BTreeMap<String, Vec<OodStats>> = BTreeMap::new();
+    for ((grid, policy), cells) in cells {
+        let survived = cells
+            .values()
+            .filter(|(s, n)| *s as f64 >= CELL_SURVIVAL_THRESHOLD * *n as f64)
+            .count();
+        let row = by_policy
+            .iter()
+            .find(|r| r.grid == grid && r.policy == policy && !r.in_distribution);
+        out.entry(grid).or_default().push(OodStats {
+            label: catalog.style(&policy).label,
+            cells_survived: survived,
+            cells: cells.len(),
+            region: survived as f64 / cells.len() as f64,
+            episodes: row.map_or(0, |r| r.n_episodes),
+            survival_rate: row.map_or(f64::NAN, |r| r.survival_rate),
+            survival_interval: row.map_or((f64::NAN, f64::NAN), |r| (r.survival_lo, r.survival_hi)),
+            error_mean: row.map_or(f64::NAN, |r| r.error_mean),
+            policy,
+        });
+    }
+    for v in out.values_mut() {
+        v.sort_by(|a, b| {
+            b.region
+                .total_cmp(&a.region)
+                .then(b.survival_rate.total_cmp(&a.survival_rate))
+                .then(a.policy.cmp(&b.policy))
+        });
+    }
+    out
+}
+
+/// Checks both claims on every grid with OOD episodes of learned policies.
+pub fn check_claims(
+    episodes: &[Episode],
+    by_policy: &[SummaryRow],
+    catalog: &PolicyCatalog,
+) -> ClaimsReport {
+    let ood = ood_stats(episodes, by_policy, catalog);
+    let con = catalog.find_by_blocks(&[GoalBlock::Contact], "con");
+    let vgc = catalog.find_by_blocks(
+        &[GoalBlock::Velocity, GoalBlock::Gait, GoalBlock::Contact],
+        "vel_gait_con",
+    );
+    let mut checks = Vec::new();
+    for (grid, stats) in &ood {
+        checks.push(check_extreme(
+            1,
+            CLAIM_1,
+            grid,
+            stats,
+            con.map(|s| s.name.as_str()),
+            "[contact]",
+            Extreme::Largest,
+        ));
+        checks.push(check_extreme(
+            2,
+            CLAIM_2,
+            grid,
+            stats,
+            vgc.map(|s| s.name.as_str()),
+            "[velocity, gait, contact]",
+            Extreme::Smallest,
+        ));
+    }
+    ClaimsReport { ood, checks }
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Extreme {
+    Largest,
+    Smallest,
+}
+
+fn pct(x: f64) -> String {
+    if x.is_finite() {
+        format!("{:.1} %", 100.0 * x)
+    } else {
+        "n/a".to_string()
+    }
+}
+
+fn describe(s: &OodStats) -> String {
+    format!(
+        "{} {}/{} cells ({}), episode survival {} [{}, {}]",
+        s.label,
+        s.cells_survived,
+        s.cells,
+        pct(s.region),
+        pct(s.survival_rate),
+        pct(s.survival_interval.0),
+        pct(s.survival_interval.1)
+    )
+}
+
+fn overlap(a: (f64, f64), b: (f64, f64)) -> bool {
+    a.0 <= b.1 && b.0 <= a.1
+}
+
+fn check_extreme(
+    number: u32,
+    statement: &'static str,
+    grid: &str,
+    stats: &[OodStats],
+    target: Option<&str>,
+    blocks: &str,
+    extreme: Extreme,
+) -> ClaimCheck {
+    let check = |verdict, explanation| ClaimCheck {
+        number,
+        statement,
+        grid: grid.to_string(),
+        verdict,
+        explanation,
+    };
+    let Some(target) = target else {
+        return check(
+            Verdict::NotTestable,
+            format!("no policy in `[goals]` has exactly the goal blocks {blocks}."),
+        );
+    };
+    let Some(me) = stats.iter().find(|s| s.policy == target) else {
+        return check(
+            Verdict::NotTestable,
+            format!("policy `{target}` has no out-of-distribution episodes on this grid."),
+        );
+    };
+    let others: Vec<&OodStats> = stats.iter().filter(|s| s.policy != target).collect();
+    if others.is_empty() {
+        return check(
+            Verdict::NotTestable,
+            format!("`{target}` is the only learned policy with out-of-distribution episodes."),
+        );
+    }
+    let better = |a: f64, b: f64| match extreme {
+        Extreme::Largest => a > b,
+        Extreme::Smallest => a < b,
+    };
+    // The closest competitor: the best other policy for "largest", the worst for "smallest".
+    let rival = others
+        .iter()
+        .copied()
+        .reduce(|a, b| if better(b.region, a.region) { b } else { a })
+        .unwrap_or(others[0]);
+    let verdict = if (me.region - rival.region).abs() < 1e-12 {
+        Verdict::Tied
+    } else if better(me.region, rival.region) {
+        Verdict::Supported
+    } else {
+        Verdict::NotSupported
+    };
+    let word = match extreme {
+        Extreme::Largest => "largest",
+        Extreme::Smallest => "smallest",
+    };
+    let rank_rate = 1 + others
+        .iter()
+        .filter(|o| better(o.survival_rate, me.survival_rate))
+        .count();
+    let clear = if overlap(me.survival_interval, rival.survival_interval) {
+        "overlap, so the episode-level difference is within the 95 % uncertainty"
+    } else {
+        "do not overlap"
+    };
+    let region_sentence = match verdict {
+        Verdict::Supported => format!("{} has the {word} OOD survival region", me.label),
+        Verdict::Tied => format!("{} ties for the {word} OOD survival region", me.label),
+        _ => format!(
+            "{} does not have the {word} OOD survival region ({} does)",
+            me.label, rival.label
+        ),
+    };
+    let rate_word = match extreme {
+        Extreme::Largest => "highest",
+        Extreme::Smallest => "lowest",
+    };
+    check(
+        verdict,
+        format!(
+            "{region_sentence}: {}; closest: {}. By OOD episode survival rate it ranks {rank_rate} \
+             of {} ({rate_word} first); the 95 % intervals of the two {clear}.",
+            describe(me),
+            describe(rival),
+            stats.len()
+        ),
+    )
+}

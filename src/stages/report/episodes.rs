@@ -1,0 +1,209 @@
+//! The per-episode table written by the eval stage (`episodes.parquet`): loading, validation and
+//! the concatenated `episodes_all` table.
+
+use std::cmp::Ordering;
+use std::path::{Path, PathBuf};
+
+use polars::prelude::{
+    BooleanChunked, DataFrame, Float64Chunked, IntoColumn, NewChunkedArray, PlSmallStr,
+    StringChunked, UInt32Chunked, UInt64Chunked,
+};
+
+use super::columns::{write_parquet_and_csv, Table};
+use super::error::ReportError;
+
+/// File name of the eval stage's episode table inside its output folder.
+pub const EPISODES_FILE: &str = "episodes.parquet";
+
+/// Tolerance of the survival test `t_surv >= t_max - SURVIVAL_TOL`.
+pub const SURVIVAL_TOL: f64 = 1e-9;
+
+/// One closed-loop episode (one row of `episodes.parquet`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Episode {
+    /// Eval grid name.
+    pub grid: String,
+    /// Goal name, or `"expert"`.
+    pub policy: String,
+    /// Training seed (0 for the expert).
+    pub seed: u64,
+    /// Gait at the start of the episode.
+    pub gait: String,
+    /// Commanded forward velocity, m/s.
+    pub vx: f64,
+    /// Commanded lateral velocity, m/s.
+    pub vy: f64,
+    /// Index within the cell.
+    pub episode: u32,
+    /// Command inside the training range.
+    pub in_distribution: bool,
+    /// Gait switches happened.
+    pub switching: bool,
+    /// Survival time, s.
+    pub t_surv: f64,
+    /// Episode length, s.
+    pub t_max: f64,
+    /// Termination reason, empty if it survived.
+    pub termination: String,
+    /// Mean achieved forward velocity of this controller, m/s.
+    pub v_policy_x: f64,
+    /// Mean achieved lateral velocity of this controller, m/s.
+    pub v_policy_y: f64,
+    /// The expert's mean forward velocity on the same command, m/s.
+    pub v_expert_x: f64,
+    /// The expert's mean lateral velocity on the same command, m/s.
+    pub v_expert_y: f64,
+    /// ε = ‖v̄_expert − v̄_policy‖ / max(T_surv/T_max, 0.1).
+    pub scaled_error: f64,
+}
+
+impl Episode {
+    /// Whether the episode lasted its full length.
+    pub fn survived(&self) -> bool {
+        self.t_surv >= self.t_max - SURVIVAL_TOL
+    }
+
+    /// Display order: grid, policy, seed, gait, vx, vy, episode.
+    pub fn order(&self, o: &Self) -> Ordering {
+        self.grid
+            .cmp(&o.grid)
+            .then_with(|| self.policy.cmp(&o.policy))
+            .then_with(|| self.seed.cmp(&o.seed))
+            .then_with(|| self.gait.cmp(&o.gait))
+            .then_with(|| self.vx.total_cmp(&o.vx))
+            .then_with(|| self.vy.total_cmp(&o.vy))
+            .then_with(|| self.episode.cmp(&o.episode))
+    }
+}
+
+/// Reads `episodes.parquet` of one eval output folder.
+pub fn load_episodes(dir: &Path) -> Result<Vec<Episode>, ReportError> {
+    let path = dir.join(EPISODES_FILE);
+    read_episode_table(&path)
+}
+
+/// Reads and validates one episode table.
+pub fn read_episode_table(path: &Path) -> Result<Vec<Episode>, ReportError> {
+    let t = Table::read_parquet(path)?;
+    let grid = t.strings("grid")?;
+    let policy = t.strings("policy")?;
+    let seed = t.unsigned("seed")?;
+    let gait = t.strings("gait")?;
+    let vx = t.floats("vx")?;
+    let vy = t.floats("vy")?;
+    let episode = t.unsigned("episode")?;
+    let in_distribution = t.bools("in_distribution")?;
+    let switching = t.bools("switching")?;
+    let t_surv = t.floats("t_surv")?;
+    let t_max = t.floats("t_max")?;
+    let termination = t.strings_or_empty("termination")?;
+    let v_policy_x = t.floats("v_policy_x")?;
+    let v_policy_y = t.floats("v_policy_y")?;
+    let v_expert_x = t.floats("v_expert_x")?;
+    let v_expert_y = t.floats("v_expert_y")?;
+    let scaled_error = t.floats("scaled_error")?;
+    let bad = |row: usize, column: &str, message: String| ReportError::BadValue {
+        path: path.to_path_buf(),
+        row,
+        column: column.to_string(),
+        message,
+    };
+    let mut out = Vec::with_capacity(t.height());
+    for i in 0..t.height() {
+        for (name, v) in [("vx", vx[i]), ("vy", vy[i])] {
+            if !v.is_finite() {
+                return Err(bad(i, name, format!("commanded velocity must be finite, got {v}")));
+            }
+        }
+        if !(t_max[i].is_finite() && t_max[i] > 0.0) {
+            return Err(bad(i, "t_max", format!("must be > 0, got {}", t_max[i])));
+        }
+        if !(t_surv[i].is_finite() && t_surv[i] >= 0.0) {
+            return Err(bad(i, "t_surv", format!("must be >= 0, got {}", t_surv[i])));
+        }
+        let ep = u32::try_from(episode[i])
+            .map_err(|_| bad(i, "episode", format!("{} does not fit u32", episode[i])))?;
+        out.push(Episode {
+            grid: grid[i].clone(),
+            policy: policy[i].clone(),
+            seed: seed[i],
+            gait: gait[i].clone(),
+            vx: vx[i],
+            vy: vy[i],
+            episode: ep,
+            in_distribution: in_distribution[i],
+            switching: switching[i],
+            t_surv: t_surv[i],
+            t_max: t_max[i],
+            termination: termination[i].clone(),
+            v_policy_x: v_policy_x[i],
+            v_policy_y: v_policy_y[i],
+            v_expert_x: v_expert_x[i],
+            v_expert_y: v_expert_y[i],
+            scaled_error: scaled_error[i],
+        });
+    }
+    Ok(out)
+}
+
+/// All episodes of several eval outputs, in display order.
+pub fn load_all_episodes(dirs: &[PathBuf]) -> Result<Vec<Episode>, ReportError> {
+    let mut all = Vec::new();
+    for d in dirs {
+        all.extend(load_episodes(d)?);
+    }
+    if all.is_empty() {
+        return Err(ReportError::NoEpisodes {
+            dirs: dirs.to_vec(),
+        });
+    }
+    all.sort_by(Episode::order);
+    Ok(all)
+}
+
+/// The episodes as a DataFrame with the eval stage's column names and types.
+pub fn episodes_frame(episodes: &[Episode]) -> Result<DataFrame, ReportError> {
+    let s = |name: &str, f: fn(&Episode) -> &str| {
+        StringChunked::from_iter_values(PlSmallStr::from(name), episodes.iter().map(f))
+            .into_column()
+    };
+    let f = |name: &str, f: fn(&Episode) -> f64| {
+        Float64Chunked::from_vec(PlSmallStr::from(name), episodes.iter().map(f).collect())
+            .into_column()
+    };
+    let b = |name: &str, f: fn(&Episode) -> bool| {
+        let v: Vec<bool> = episodes.iter().map(f).collect();
+        BooleanChunked::from_slice(PlSmallStr::from(name), &v).into_column()
+    };
+    let columns = vec![
+        s("grid", |e| &e.grid),
+        s("policy", |e| &e.policy),
+        UInt64Chunked::from_vec("seed".into(), episodes.iter().map(|e| e.seed).collect())
+            .into_column(),
+        s("gait", |e| &e.gait),
+        f("vx", |e| e.vx),
+        f("vy", |e| e.vy),
+        UInt32Chunked::from_vec("episode".into(), episodes.iter().map(|e| e.episode).collect())
+            .into_column(),
+        b("in_distribution", |e| e.in_distribution),
+        b("switching", |e| e.switching),
+        f("t_surv", |e| e.t_surv),
+        f("t_max", |e| e.t_max),
+        s("termination", |e| &e.termination),
+        f("v_policy_x", |e| e.v_policy_x),
+        f("v_policy_y", |e| e.v_policy_y),
+        f("v_expert_x", |e| e.v_expert_x),
+        f("v_expert_y", |e| e.v_expert_y),
+        f("scaled_error", |e| e.scaled_error),
+    ];
+    DataFrame::new(episodes.len(), columns).map_err(|e| ReportError::Table {
+        path: PathBuf::from("episodes_all"),
+        message: e.to_string(),
+    })
+}
+
+/// Writes `stem.parquet` and `stem.csv` with every episode.
+pub fn write_episodes(episodes: &[Episode], stem: &Path) -> Result<(), ReportError> {
+    let mut frame = episodes_frame(episodes)?;
+    write_parquet_and_csv(&mut frame, stem)
+}

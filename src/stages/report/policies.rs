@@ -1,0 +1,163 @@
+//! Display names and fixed colours of the evaluated controllers, derived from their goal blocks,
+//! so a policy looks the same in every figure and table.
+
+use std::collections::BTreeMap;
+
+use crate::config::schema::{GoalBlock, GoalSpec};
+
+/// Policy name the eval stage uses for the MPC expert (the reference).
+pub const EXPERT: &str = "expert";
+
+/// Palette index of the expert (grey in Tableau 10).
+const EXPERT_COLOR: usize = 9;
+
+/// How one controller is shown.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PolicyStyle {
+    /// Name as in the tables (the goal name, or `"expert"`).
+    pub name: String,
+    /// Label in figures and the report (e.g. "Vel.+Gait+Con.").
+    pub label: String,
+    /// Palette index.
+    pub color: usize,
+    /// Goal blocks; empty for the expert and for names not in `[goals]`.
+    pub blocks: Vec<GoalBlock>,
+}
+
+/// The paper's label of a goal representation: its blocks joined by `+`, in the listed order.
+pub fn blocks_label(spec: &GoalSpec) -> String {
+    let parts: Vec<&str> = spec
+        .blocks
+        .iter()
+        .map(|b| match b {
+            GoalBlock::Contact => "Con.",
+            GoalBlock::Velocity => "Vel.",
+            GoalBlock::Gait => "Gait",
+            GoalBlock::Phase => "Phase",
+        })
+        .collect();
+    let mut label = parts.join("+");
+    if spec.contact_horizon != 1 && spec.blocks.contains(&GoalBlock::Contact) {
+        label.push_str(&format!(" (K={})", spec.contact_horizon));
+    }
+    label
+}
+
+/// Whether `spec` has exactly the blocks of `want` (any order).
+pub fn has_blocks(spec: &[GoalBlock], want: &[GoalBlock]) -> bool {
+    let mut a = spec.to_vec();
+    let mut b = want.to_vec();
+    a.sort();
+    a.dedup();
+    b.sort();
+    b.dedup();
+    a == b
+}
+
+/// The paper's colour order: Con., Vel.+Gait, Vel.+Gait+Con., Con.+Gait.
+const PRESET_COLORS: [&[GoalBlock]; 4] = [
+    &[GoalBlock::Contact],
+    &[GoalBlock::Velocity, GoalBlock::Gait],
+    &[GoalBlock::Velocity, GoalBlock::Gait, GoalBlock::Contact],
+    &[GoalBlock::Contact, GoalBlock::Gait],
+];
+
+/// Styles of every configured policy plus the expert, in display order (expert first, then
+/// `[goals]` in name order).
+#[derive(Debug, Clone)]
+pub struct PolicyCatalog {
+    styles: Vec<PolicyStyle>,
+}
+
+impl PolicyCatalog {
+    /// Builds the catalog from `[goals]`.
+    pub fn new(goals: &BTreeMap<String, GoalSpec>) -> Self {
+        let mut styles = vec![PolicyStyle {
+            name: EXPERT.to_string(),
+            label: "Expert".to_string(),
+            color: EXPERT_COLOR,
+            blocks: Vec::new(),
+        }];
+        let labels: Vec<String> = goals.values().map(blocks_label).collect();
+        let mut used = vec![false; 10];
+        used[EXPERT_COLOR] = true;
+        let mut pending = Vec::new();
+        for (i, (name, spec)) in goals.iter().enumerate() {
+            // Two goals with the same blocks (an ablation) are told apart by name.
+            let unique = labels.iter().filter(|l| **l == labels[i]).count() == 1;
+            let label = if unique {
+                labels[i].clone()
+            } else {
+                format!("{} [{name}]", labels[i])
+            };
+            let preset = PRESET_COLORS
+                .iter()
+                .position(|p| has_blocks(&spec.blocks, p))
+                .filter(|&c| !used[c]);
+            if let Some(c) = preset {
+                used[c] = true;
+            } else {
+                pending.push(styles.len());
+            }
+            styles.push(PolicyStyle {
+                name: name.clone(),
+                label,
+                color: preset.unwrap_or(usize::MAX),
+                blocks: spec.blocks.clone(),
+            });
+        }
+        for idx in pending {
+            let free = used.iter().position(|u| !u);
+            let c = free.unwrap_or(idx % used.len());
+            if let Some(f) = free {
+                used[f] = true;
+            }
+            styles[idx].color = c;
+        }
+        Self { styles }
+    }
+
+    /// The style of `name`; names not in `[goals]` get their name as label and a colour
+    /// derived from the name, so it stays fixed across figures.
+    pub fn style(&self, name: &str) -> PolicyStyle {
+        if let Some(s) = self.styles.iter().find(|s| s.name == name) {
+            return s.clone();
+        }
+        let h = blake3::hash(name.as_bytes());
+        PolicyStyle {
+            name: name.to_string(),
+            label: name.to_string(),
+            color: (h.as_bytes()[0] as usize) % 9,
+            blocks: Vec::new(),
+        }
+    }
+
+    /// Orders policy names for display: catalog order first, unknown names after, by name.
+    pub fn ordered<'a>(&self, names: impl IntoIterator<Item = &'a str>) -> Vec<String> {
+        let mut names: Vec<String> = names.into_iter().map(str::to_string).collect();
+        names.sort();
+        names.dedup();
+        let rank = |n: &str| {
+            self.styles
+                .iter()
+                .position(|s| s.name == n)
+                .unwrap_or(usize::MAX)
+        };
+        names.sort_by(|a, b| rank(a).cmp(&rank(b)).then_with(|| a.cmp(b)));
+        names
+    }
+
+    /// The configured policy whose goal has exactly `blocks`, preferring `preferred_name`.
+    pub fn find_by_blocks(&self, blocks: &[GoalBlock], preferred_name: &str) -> Option<&PolicyStyle> {
+        let matches: Vec<&PolicyStyle> = self
+            .styles
+            .iter()
+            .filter(|s| s.name != EXPERT && has_blocks(&s.blocks, blocks))
+            .collect();
+        matches
+            .iter()
+            .find(|s| s.name == preferred_name)
+            .or(matches.first())
+            .copied()
+    }
+}
