@@ -103,6 +103,7 @@ fn axis(from: f64, to: f64, step: f64) -> Vec<f64> {
     (0..=n).map(|i| from + i as f64 * step).collect()
 }
 
+#[allow(clippy::too_many_arguments)]
 fn grid_rows(
     grid: &str,
     gaits: &[&str],
@@ -172,8 +173,26 @@ fn all_rows(swap: bool) -> Vec<Vec<Row>> {
             false,
             swap,
         ),
-        grid_rows("switch", &["trot", "jump"], &[0.2, 0.9], &[0.0], 8.0, 3, true, swap),
-        grid_rows("line", &["trot"], &[0.0, 0.3, 0.6], &[0.0], 5.0, 1, false, swap),
+        grid_rows(
+            "switch",
+            &["trot", "jump"],
+            &[0.2, 0.9],
+            &[0.0],
+            8.0,
+            3,
+            true,
+            swap,
+        ),
+        grid_rows(
+            "line",
+            &["trot"],
+            &[0.0, 0.3, 0.6],
+            &[0.0],
+            5.0,
+            1,
+            false,
+            swap,
+        ),
     ]
 }
 
@@ -193,7 +212,10 @@ fn write_episodes(dir: &Path, rows: &[Row]) {
         vec![
             s("grid", |r| r.grid.clone()),
             s("policy", |r| r.policy.clone()),
-            Column::new("seed".into(), rows.iter().map(|r| r.seed).collect::<Vec<u64>>()),
+            Column::new(
+                "seed".into(),
+                rows.iter().map(|r| r.seed).collect::<Vec<u64>>(),
+            ),
             s("gait", |r| r.gait.clone()),
             f("vx", |r| r.vx),
             f("vy", |r| r.vy),
@@ -227,7 +249,10 @@ fn write_episodes(dir: &Path, rows: &[Row]) {
 fn write_train(dir: &Path, policy: &str, seed: u64, epochs: u32) {
     std::fs::create_dir_all(dir).unwrap();
     let e: Vec<u32> = (0..epochs).collect();
-    let train: Vec<f64> = e.iter().map(|&i| 1.0 / (1.0 + i as f64) + 0.01 * seed as f64).collect();
+    let train: Vec<f64> = e
+        .iter()
+        .map(|&i| 1.0 / (1.0 + i as f64) + 0.01 * seed as f64)
+        .collect();
     let val: Vec<f64> = train.iter().map(|t| 1.2 * t).collect();
     let secs: Vec<f64> = e.iter().map(|&i| 0.5 * (i + 1) as f64).collect();
     let mut df = DataFrame::new(
@@ -274,7 +299,12 @@ fn upstream(root: &Path, grids: &[Vec<Row>]) -> ReportInputs {
 
 fn assert_png(path: &Path) {
     let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{} is not a PNG", path.display());
+    assert_eq!(
+        &bytes[..8],
+        b"\x89PNG\r\n\x1a\n",
+        "{} is not a PNG",
+        path.display()
+    );
     let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))
         .read_info()
         .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
@@ -290,7 +320,11 @@ fn assert_svg(path: &Path) {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     assert!(text.contains("<svg"), "{} lacks <svg", path.display());
     assert!(text.contains("<text"), "{} lacks <text", path.display());
-    assert!(text.trim_end().ends_with("</svg>"), "{} is truncated", path.display());
+    assert!(
+        text.trim_end().ends_with("</svg>"),
+        "{} is truncated",
+        path.display()
+    );
 }
 
 /// `GAITLAB_REPORT_KEEP=/dir` keeps the output of a test there, to look at it.
@@ -302,7 +336,9 @@ fn keep_dir(name: &str) -> Option<PathBuf> {
 }
 
 fn read_parquet(path: &Path) -> DataFrame {
-    ParquetReader::new(File::open(path).unwrap()).finish().unwrap()
+    ParquetReader::new(File::open(path).unwrap())
+        .finish()
+        .unwrap()
 }
 
 #[test]
@@ -334,15 +370,30 @@ fn synthetic_run_writes_tables_figures_and_report() {
         .map(|v| v.name.as_str())
         .collect();
     for stem in stems {
-        assert!(published.contains(format!("figures/{stem}.png").as_str()), "{stem}");
-        assert!(published.contains(format!("figures/{stem}.svg").as_str()), "{stem}");
+        assert!(
+            published.contains(format!("figures/{stem}.png").as_str()),
+            "{stem}"
+        );
+        assert!(
+            published.contains(format!("figures/{stem}.svg").as_str()),
+            "{stem}"
+        );
     }
-    for f in ["report.md", "summary.csv", "summary_by_policy.csv", "episodes_all.csv"] {
+    for f in [
+        "report.md",
+        "summary.csv",
+        "summary_by_policy.csv",
+        "episodes_all.csv",
+    ] {
         assert!(published.contains(f), "{f} not published");
         assert!(out.join(f).is_file(), "{f} missing");
     }
     for v in &rendered.summary.view {
-        assert!(out.join(&v.output).is_file(), "{} published but absent", v.output);
+        assert!(
+            out.join(&v.output).is_file(),
+            "{} published but absent",
+            v.output
+        );
     }
 
     // Concatenated episodes: every row of every grid.
@@ -373,7 +424,12 @@ fn synthetic_run_writes_tables_figures_and_report() {
         rendered
             .rows
             .iter()
-            .find(|r| r.grid == grid && r.policy == policy && r.gait == gait && r.in_distribution == inside)
+            .find(|r| {
+                r.grid == grid
+                    && r.policy == policy
+                    && r.gait == gait
+                    && r.in_distribution == inside
+            })
             .unwrap_or_else(|| panic!("no row {grid} {policy} {gait} {inside}"))
             .clone()
     };
@@ -383,7 +439,11 @@ fn synthetic_run_writes_tables_figures_and_report() {
     assert_eq!((vgc.survival_lo, vgc.survival_hi), (0.0, 0.0));
     assert!((vgc.t_surv_mean - 3.0).abs() < 1e-12 && (vgc.t_surv_median - 3.0).abs() < 1e-12);
     // ε = (0.1 + 0.01 seed) / 0.3: mean over seeds 0 and 1 is 0.105 / 0.3.
-    assert!((vgc.error_mean - 0.105 / 0.3).abs() < 1e-12, "{}", vgc.error_mean);
+    assert!(
+        (vgc.error_mean - 0.105 / 0.3).abs() < 1e-12,
+        "{}",
+        vgc.error_mean
+    );
     assert!(vgc.error_lo <= vgc.error_mean && vgc.error_mean <= vgc.error_hi);
     assert!(vgc.error_lo >= 0.1 / 0.3 - 1e-12 && vgc.error_hi <= 0.11 / 0.3 + 1e-12);
     // vel_gait survives OOD when vx > 0.2: vx ∈ {0.3, 0.5, 0.7} of the 18 OOD cells.
@@ -398,14 +458,20 @@ fn synthetic_run_writes_tables_figures_and_report() {
     assert!((vg.survival_rate - ok as f64 / 18.0).abs() < 1e-12);
     assert!(vg.survival_lo < vg.survival_rate && vg.survival_rate < vg.survival_hi);
     let t = row("ood", "con", "trot", true);
-    assert_eq!((t.n_episodes, t.survival_rate, t.t_surv_mean), (24, 1.0, 10.0));
+    assert_eq!(
+        (t.n_episodes, t.survival_rate, t.t_surv_mean),
+        (24, 1.0, 10.0)
+    );
     // Pooled over gaits, with 3 episodes per cell on the switching grid.
     let pooled = rendered
         .by_policy
         .iter()
         .find(|r| r.grid == "switch" && r.policy == "con_gait" && !r.in_distribution)
         .unwrap();
-    assert_eq!((pooled.gait.as_str(), pooled.n_episodes), ("all", 2 * 2 * 3));
+    assert_eq!(
+        (pooled.gait.as_str(), pooled.n_episodes),
+        ("all", 2 * 2 * 3)
+    );
 
     // report.md: configuration, the table, figures and claims with computed numbers.
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
@@ -427,9 +493,17 @@ fn synthetic_run_writes_tables_figures_and_report() {
     ] {
         assert!(md.contains(needle), "report.md lacks {needle:?}:\n{md}");
     }
-    let claims: Vec<_> = rendered.claims.checks.iter().filter(|c| c.grid == "ood").collect();
+    let claims: Vec<_> = rendered
+        .claims
+        .checks
+        .iter()
+        .filter(|c| c.grid == "ood")
+        .collect();
     assert_eq!(claims.len(), 2);
-    assert!(claims.iter().all(|c| c.verdict == Verdict::Supported), "{claims:?}");
+    assert!(
+        claims.iter().all(|c| c.verdict == Verdict::Supported),
+        "{claims:?}"
+    );
     let m = &rendered.summary.metrics;
     assert_eq!(m["survival_ood_con"], 1.0);
     assert_eq!(m["survival_ood_vel_gait_con"], 0.0);
@@ -456,7 +530,10 @@ fn claims_follow_the_numbers_when_the_roles_swap() {
     let rendered = render_report_detailed(&inputs, &out).unwrap();
     let checks = &rendered.claims.checks;
     assert_eq!(checks.len(), 2);
-    assert!(checks.iter().all(|c| c.verdict == Verdict::NotSupported), "{checks:?}");
+    assert!(
+        checks.iter().all(|c| c.verdict == Verdict::NotSupported),
+        "{checks:?}"
+    );
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("**not supported** on grid `ood`"), "{md}");
     assert!(md.contains("Con. 0/36 cells (0.0 %)"), "{md}");
@@ -482,8 +559,15 @@ fn a_grid_with_missing_cells_and_policies_still_renders() {
         assert_svg(&out.join(format!("figures/{stem}.svg")));
     }
     let jump_svg = std::fs::read_to_string(out.join("figures/heatmap_ood_jump.svg")).unwrap();
-    assert!(!jump_svg.contains("Con.+Gait"), "absent policy drawn as a column");
-    assert!(rendered.figures.notes.iter().any(|n| n.contains("No train outputs")));
+    assert!(
+        !jump_svg.contains("Con.+Gait"),
+        "absent policy drawn as a column"
+    );
+    assert!(rendered
+        .figures
+        .notes
+        .iter()
+        .any(|n| n.contains("No train outputs")));
     assert!(!out.join("figures/training_curves.png").exists());
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("No train outputs upstream"));
@@ -505,7 +589,11 @@ fn garbage_and_malformed_inputs_are_errors_naming_the_file() {
     };
     let err = render_report(&inputs, &out).unwrap_err();
     assert!(matches!(err, ReportError::Table { .. }), "{err:?}");
-    assert!(err.to_string().contains(&garbage.join("episodes.parquet").display().to_string()), "{err}");
+    assert!(
+        err.to_string()
+            .contains(&garbage.join("episodes.parquet").display().to_string()),
+        "{err}"
+    );
 
     // A table without `scaled_error`.
     let partial = tmp.path().join("partial");
@@ -519,7 +607,10 @@ fn garbage_and_malformed_inputs_are_errors_naming_the_file() {
         ..inputs
     };
     let err = render_report(&inputs, &out).unwrap_err().to_string();
-    assert!(err.contains("partial") && err.contains("missing column `policy`"), "{err}");
+    assert!(
+        err.contains("partial") && err.contains("missing column `policy`"),
+        "{err}"
+    );
 
     // A string where a number belongs.
     let typed = tmp.path().join("typed");
@@ -527,7 +618,11 @@ fn garbage_and_malformed_inputs_are_errors_naming_the_file() {
     rows.truncate(2);
     write_episodes(&typed, &rows);
     let mut df = read_parquet(&typed.join("episodes.parquet"));
-    df.replace("t_surv", Column::new("t_surv".into(), vec!["long", "short"])).unwrap();
+    df.replace(
+        "t_surv",
+        Column::new("t_surv".into(), vec!["long", "short"]),
+    )
+    .unwrap();
     ParquetWriter::new(File::create(typed.join("episodes.parquet")).unwrap())
         .finish(&mut df)
         .unwrap();
@@ -536,14 +631,20 @@ fn garbage_and_malformed_inputs_are_errors_naming_the_file() {
         ..inputs
     };
     let err = render_report(&inputs, &out).unwrap_err().to_string();
-    assert!(err.contains("typed") && err.contains("`t_surv`") && err.contains("number"), "{err}");
+    assert!(
+        err.contains("typed") && err.contains("`t_surv`") && err.contains("number"),
+        "{err}"
+    );
 
     // A missing folder, an empty table and a broken train.json.
     let inputs = ReportInputs {
         eval_dirs: vec![tmp.path().join("nowhere")],
         ..inputs
     };
-    assert!(render_report(&inputs, &out).unwrap_err().to_string().contains("nowhere"));
+    assert!(render_report(&inputs, &out)
+        .unwrap_err()
+        .to_string()
+        .contains("nowhere"));
     let empty = tmp.path().join("empty");
     write_episodes(&empty, &[]);
     let inputs = ReportInputs {
@@ -563,7 +664,10 @@ fn garbage_and_malformed_inputs_are_errors_naming_the_file() {
         ..inputs
     };
     let err = render_report(&inputs, &out).unwrap_err().to_string();
-    assert!(err.contains("train.json") && err.contains("`policy`"), "{err}");
+    assert!(
+        err.contains("train.json") && err.contains("`policy`"),
+        "{err}"
+    );
 }
 
 #[test]

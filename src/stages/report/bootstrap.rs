@@ -38,28 +38,27 @@ pub fn mean_intervals<const K: usize>(clusters: &[Vec<[f64; K]>], name: &str) ->
             let c = clusters[rng.gen_range(0..clusters.len())];
             for _ in 0..c.len() {
                 let obs = &c[rng.gen_range(0..c.len())];
-                for k in 0..K {
-                    if obs[k].is_finite() {
-                        sum[k] += obs[k];
-                        count[k] += 1;
+                for ((s, n), &x) in sum.iter_mut().zip(count.iter_mut()).zip(obs) {
+                    if x.is_finite() {
+                        *s += x;
+                        *n += 1;
                     }
                 }
             }
         }
-        for k in 0..K {
-            if count[k] > 0 {
-                stats[k].push(sum[k] / count[k] as f64);
+        for ((st, s), n) in stats.iter_mut().zip(sum).zip(count) {
+            if n > 0 {
+                st.push(s / n as f64);
             }
         }
     }
     let tail = 0.5 * (1.0 - LEVEL);
-    for k in 0..K {
-        let s = &mut stats[k];
+    for (o, s) in out.iter_mut().zip(stats.iter_mut()) {
         if s.is_empty() {
             continue;
         }
         s.sort_by(f64::total_cmp);
-        out[k] = (quantile_sorted(s, tail), quantile_sorted(s, 1.0 - tail));
+        *o = (quantile_sorted(s, tail), quantile_sorted(s, 1.0 - tail));
     }
     out
 }
@@ -104,7 +103,10 @@ mod tests {
         let c = vec![vec![[2.0, 1.0]; 5], vec![[2.0, 3.0]; 5]];
         let [(lo0, hi0), (lo1, hi1)] = mean_intervals(&c, "g");
         assert_eq!((lo0, hi0), (2.0, 2.0));
-        assert!(lo1 < 2.0 && hi1 > 2.0 && lo1 >= 1.0 && hi1 <= 3.0, "{lo1} {hi1}");
+        assert!(
+            lo1 < 2.0 && hi1 > 2.0 && lo1 >= 1.0 && hi1 <= 3.0,
+            "{lo1} {hi1}"
+        );
         assert_eq!(mean_intervals(&c, "g"), mean_intervals(&c, "g"));
     }
 

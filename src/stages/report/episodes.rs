@@ -112,7 +112,11 @@ pub fn read_episode_table(path: &Path) -> Result<Vec<Episode>, ReportError> {
     for i in 0..t.height() {
         for (name, v) in [("vx", vx[i]), ("vy", vy[i])] {
             if !v.is_finite() {
-                return Err(bad(i, name, format!("commanded velocity must be finite, got {v}")));
+                return Err(bad(
+                    i,
+                    name,
+                    format!("commanded velocity must be finite, got {v}"),
+                ));
             }
         }
         if !(t_max[i].is_finite() && t_max[i] > 0.0) {
@@ -183,8 +187,11 @@ pub fn episodes_frame(episodes: &[Episode]) -> Result<DataFrame, ReportError> {
         s("gait", |e| &e.gait),
         f("vx", |e| e.vx),
         f("vy", |e| e.vy),
-        UInt32Chunked::from_vec("episode".into(), episodes.iter().map(|e| e.episode).collect())
-            .into_column(),
+        UInt32Chunked::from_vec(
+            "episode".into(),
+            episodes.iter().map(|e| e.episode).collect(),
+        )
+        .into_column(),
         b("in_distribution", |e| e.in_distribution),
         b("switching", |e| e.switching),
         f("t_surv", |e| e.t_surv),

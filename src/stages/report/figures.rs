@@ -131,6 +131,13 @@ pub fn draw_figures(inputs: &FigureInputs<'_>, out: &Path) -> Result<Figures, Re
         drawer.grid_figures(grid, &mut figs)?;
     }
     drawer.training_curves(&mut figs)?;
+    // Report order: the paper's figures first, then the extras.
+    figs.figures.sort_by_key(|f| match f.kind {
+        FigureKind::Heatmap => 0,
+        FigureKind::SwitchingBars => 1,
+        FigureKind::Sweep => 2,
+        FigureKind::TrainingCurves => 3,
+    });
     Ok(figs)
 }
 
@@ -187,7 +194,11 @@ impl Drawer<'_> {
                 }
             }
             (true, false) | (false, true) => {
-                let (axis, values) = if vx.len() >= 2 { ("vx", &vx) } else { ("vy", &vy) };
+                let (axis, values) = if vx.len() >= 2 {
+                    ("vx", &vx)
+                } else {
+                    ("vy", &vy)
+                };
                 for gait in &gaits {
                     self.sweep(grid, gait, axis, values, &eps, figs)?;
                 }
@@ -234,7 +245,10 @@ impl Drawer<'_> {
                 metric: "scaled error ε".to_string(),
                 colormap: Colormap::Viridis,
                 range: None,
-                panels: policies.iter().map(|p| panel(p, |e| e.scaled_error)).collect(),
+                panels: policies
+                    .iter()
+                    .map(|p| panel(p, |e| e.scaled_error))
+                    .collect(),
             },
             HeatmapRow {
                 metric: "T_surv [s]".to_string(),
@@ -395,7 +409,8 @@ impl Drawer<'_> {
             y_label: "survival [%]".to_string(),
             groups: groups.iter().map(|(_, n)| n.to_string()).collect(),
             series,
-            y_range: None,
+            // Room above 100 % for the value labels.
+            y_range: Some((0.0, 112.0)),
             show_values: true,
         };
         let stem = self.stem(&format!("switching_{}", file_safe(grid)));
@@ -432,11 +447,18 @@ impl Drawer<'_> {
             }
             let style = catalog.style(&run.policy);
             for (what, dashed, loss) in [
-                ("val", false, run.epochs.iter().map(|e| (e.epoch, e.val_loss)).collect()),
+                (
+                    "val",
+                    false,
+                    run.epochs.iter().map(|e| (e.epoch, e.val_loss)).collect(),
+                ),
                 (
                     "train",
                     true,
-                    run.epochs.iter().map(|e| (e.epoch, e.train_loss)).collect::<Vec<_>>(),
+                    run.epochs
+                        .iter()
+                        .map(|e| (e.epoch, e.train_loss))
+                        .collect::<Vec<_>>(),
                 ),
             ] {
                 curves.push(Curve {

@@ -176,9 +176,10 @@ fn configuration(md: &mut String, c: &ReportContent<'_>) {
                 sweep_text(&g.vy),
                 g.duration_s,
                 g.episodes_per_cell,
-                g.switching
-                    .as_ref()
-                    .map_or("none".to_string(), |s| format!("{} per episode", s.times_per_episode))
+                g.switching.as_ref().map_or("none".to_string(), |s| format!(
+                    "{} per episode",
+                    s.times_per_episode
+                ))
             );
         }
         let _ = writeln!(md);
@@ -206,10 +207,22 @@ fn results(md: &mut String, c: &ReportContent<'_>) {
              T_surv median [s] | ε mean | ε median |"
         );
         let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
-        let rows: Vec<&SummaryRow> = c.summary.iter().filter(|r| r.grid == grid).collect();
-        let order = c
-            .catalog
-            .ordered(rows.iter().map(|r| r.policy.as_str()));
+        let mut rows: Vec<&SummaryRow> = c.summary.iter().filter(|r| r.grid == grid).collect();
+        let gait_rank = |g: &str| {
+            c.params
+                .eval
+                .get(grid)
+                .and_then(|e| e.gaits.iter().position(|x| x == g))
+                .unwrap_or(usize::MAX)
+        };
+        // In distribution first, gaits in the grid's order.
+        rows.sort_by(|a, b| {
+            gait_rank(&a.gait)
+                .cmp(&gait_rank(&b.gait))
+                .then_with(|| a.gait.cmp(&b.gait))
+                .then(b.in_distribution.cmp(&a.in_distribution))
+        });
+        let order = c.catalog.ordered(rows.iter().map(|r| r.policy.as_str()));
         for policy in &order {
             for r in rows.iter().filter(|r| &r.policy == policy) {
                 let _ = writeln!(

@@ -148,7 +148,11 @@ impl PolicyCatalog {
     }
 
     /// The configured policy whose goal has exactly `blocks`, preferring `preferred_name`.
-    pub fn find_by_blocks(&self, blocks: &[GoalBlock], preferred_name: &str) -> Option<&PolicyStyle> {
+    pub fn find_by_blocks(
+        &self,
+        blocks: &[GoalBlock],
+        preferred_name: &str,
+    ) -> Option<&PolicyStyle> {
         let matches: Vec<&PolicyStyle> = self
             .styles
             .iter()

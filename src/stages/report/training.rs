@@ -89,7 +89,7 @@ pub fn load_training_run(dir: &Path) -> Result<TrainingRun, ReportError> {
 pub fn load_training_runs(dirs: &[PathBuf]) -> Result<Vec<TrainingRun>, ReportError> {
     let mut runs = dirs
         .iter()
-        .map(|d| load_training_run(d))
+        .map(|d| load_training_run(d.as_path()))
         .collect::<Result<Vec<_>, _>>()?;
     runs.sort_by(|a, b| a.policy.cmp(&b.policy).then(a.seed.cmp(&b.seed)));
     Ok(runs)
