@@ -3,14 +3,17 @@
 
 pub mod collect;
 pub mod eval;
+pub mod plot;
 pub mod policy_io;
+pub mod report;
 mod seeds;
 pub mod table;
 pub mod train;
 
 pub use seeds::item_seed;
 
-use crate::engine::stage::StageError;
+use crate::config::Resolved;
+use crate::engine::stage::{StageError, StageInstance};
 use crate::engine::Pipeline;
 
 /// Adds every stage of the behaviour-cloning pipeline to `pipeline`, in dependency order.
@@ -19,4 +22,17 @@ pub fn register(pipeline: Pipeline) -> Pipeline {
         .stage("collect", collect::instances)
         .stage("train", train::instances)
         .stage("eval", eval::instances)
+        .stage("plot", plot_instances)
+}
+
+/// One plot instance after every train and eval instance (none without eval grids).
+fn plot_instances(resolved: &Resolved, made: &[StageInstance]) -> Result<Vec<StageInstance>, StageError> {
+    if resolved.config.eval.is_empty() {
+        return Ok(Vec::new());
+    }
+    let mut inst = StageInstance::new("plot", plot::Plot::new(&resolved.config));
+    for m in made.iter().filter(|m| matches!(m.stage.name(), "train" | "eval")) {
+        inst = inst.after(m.id.clone());
+    }
+    Ok(vec![inst])
 }
