@@ -690,3 +690,67 @@ fn the_stage_declares_its_name_modules_and_params() {
     c.plot.dpi = 200;
     assert_ne!(Plot::new(&c).params(), p);
 }
+
+#[test]
+fn claims_are_not_testable_without_the_policy_and_unknown_policies_keep_their_name() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut inputs = upstream(&tmp.path().join("up"), &all_rows(false)[..1]);
+    inputs.params.goals.remove("con");
+    inputs.train_dirs.truncate(2);
+    let out = tmp.path().join("out");
+    let rendered = render_report_detailed(&inputs, &out).unwrap();
+    let c1 = rendered
+        .claims
+        .checks
+        .iter()
+        .find(|c| c.number == 1)
+        .unwrap();
+    assert_eq!(c1.verdict, Verdict::NotTestable);
+    assert!(c1.explanation.contains("[contact]"), "{}", c1.explanation);
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("**not testable** on grid `ood`"), "{md}");
+    // The policy still appears under its goal name.
+    assert!(md.contains("| con | trot | in | 24 | 2 |"), "{md}");
+    assert!(!rendered.summary.metrics.contains_key("claim1_ood"));
+}
+
+#[test]
+fn a_paper_sized_grid_renders() {
+    let tmp = tempfile::tempdir().unwrap();
+    let vx = axis(-0.4, 1.2, 0.1);
+    let vy = axis(-0.6, 0.6, 0.1);
+    assert_eq!(vx.len() * vy.len(), 221);
+    // A grid name not in the config: the axes come from the table alone.
+    let mut rows = grid_rows("paper", &["trot", "jump"], &vx, &vy, 10.0, 1, false, false);
+    // A third seed for every learned policy.
+    let extra: Vec<Row> = rows
+        .iter()
+        .filter(|r| r.policy != "expert" && r.seed == 1)
+        .map(|r| Row {
+            seed: 2,
+            ..r.clone()
+        })
+        .collect();
+    rows.extend(extra);
+    let inputs = upstream(&tmp.path().join("up"), &[rows.clone()]);
+    let out = keep_dir("paper").unwrap_or_else(|| tmp.path().join("out"));
+    let start = std::time::Instant::now();
+    let rendered = render_report_detailed(&inputs, &out).unwrap();
+    eprintln!(
+        "paper-sized report: {} episodes in {:?}",
+        rows.len(),
+        start.elapsed()
+    );
+    assert_png(&out.join("figures/heatmap_paper_jump.png"));
+    let con = rendered
+        .rows
+        .iter()
+        .find(|r| r.policy == "con" && r.gait == "trot" && !r.in_distribution)
+        .unwrap();
+    let ood = vx
+        .iter()
+        .flat_map(|&x| vy.iter().map(move |&y| (x, y)))
+        .filter(|&(x, y)| !in_range(x, y))
+        .count();
+    assert_eq!((con.n_episodes as usize, con.n_seeds), (3 * ood, 3));
+}
