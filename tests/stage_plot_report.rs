@@ -754,3 +754,126 @@ fn a_paper_sized_grid_renders() {
         .count();
     assert_eq!((con.n_episodes as usize, con.n_seeds), (3 * ood, 3));
 }
+
+/// A stand-in for the real eval/train stages: writes the synthetic tables of its instance.
+struct FakeUpstream {
+    name: &'static str,
+    params: serde_json::Value,
+    rows: Vec<Row>,
+    train: Option<(String, u64)>,
+}
+
+impl Stage for FakeUpstream {
+    fn name(&self) -> &str {
+        self.name
+    }
+    fn version(&self) -> u32 {
+        1
+    }
+    fn params(&self) -> serde_json::Value {
+        self.params.clone()
+    }
+    fn modules(&self) -> Vec<String> {
+        vec!["stages/report".to_string()]
+    }
+    fn run(
+        &self,
+        _ctx: &gaitlab::engine::StageContext<'_>,
+        out: &Path,
+    ) -> Result<gaitlab::engine::Summary, gaitlab::engine::StageError> {
+        match &self.train {
+            Some((policy, seed)) => write_train(out, policy, *seed, 4),
+            None => write_episodes(out, &self.rows),
+        }
+        Ok(gaitlab::engine::Summary::default())
+    }
+}
+
+fn engine_pipeline() -> gaitlab::engine::Pipeline {
+    use gaitlab::engine::StageInstance;
+    gaitlab::engine::Pipeline::new()
+        .stage("train", |r, _| {
+            let mut v = Vec::new();
+            for goal in r.config.goals.keys() {
+                for &seed in &r.config.experiment.seeds {
+                    let s = FakeUpstream {
+                        name: "train",
+                        params: r.subset(&[&format!("goals.{goal}"), "train"]),
+                        rows: Vec::new(),
+                        train: Some((goal.clone(), seed)),
+                    };
+                    v.push(StageInstance::new(format!("train/{goal}/seed{seed}"), s).seed(seed));
+                }
+            }
+            Ok(v)
+        })
+        .stage("eval", |r, _| {
+            let grids = all_rows(false);
+            Ok(r.config
+                .eval
+                .iter()
+                .zip(grids)
+                .map(|(g, rows)| {
+                    let s = FakeUpstream {
+                        name: "eval",
+                        params: r.subset(&[&format!("eval.{}", g.name)]),
+                        rows,
+                        train: None,
+                    };
+                    StageInstance::new(format!("eval/{}", g.name), s)
+                })
+                .collect())
+        })
+        .stage("plot", |r, made| {
+            let mut inst = StageInstance::new("plot", Plot::new(&r.config));
+            for m in made
+                .iter()
+                .filter(|m| matches!(m.stage.name(), "eval" | "train"))
+            {
+                inst = inst.after(m.id.clone());
+            }
+            Ok(vec![inst])
+        })
+}
+
+#[test]
+fn through_the_engine_the_report_lands_in_the_view_and_reruns_are_cached() {
+    use gaitlab::engine::{Experiment, RunOptions, Store};
+    let tmp = tempfile::tempdir().unwrap();
+    let exp = tmp.path().join("exp.toml");
+    std::fs::write(&exp, CONFIG).unwrap();
+    let store = Store::new(tmp.path().join("results"));
+    let opts = RunOptions {
+        progress: false,
+        jobs: 2,
+        ..RunOptions::default()
+    };
+    let run = |sets: &[&str]| {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        Experiment::load(&exp, &sets, &engine_pipeline())
+            .unwrap()
+            .run(&store, &opts)
+            .unwrap()
+    };
+    let r = run(&[]);
+    assert_eq!((r.ran(), r.failed()), (8 + 3 + 1, 0));
+    let view = tmp.path().join("results/synthetic");
+    let md = std::fs::read_to_string(view.join("report.md")).unwrap();
+    assert!(md.contains("## Comparison with the paper") && md.contains("**supported**"));
+    assert_png(&view.join("figures/heatmap_ood_trot.png"));
+    assert_svg(&view.join("figures/switching_switch.svg"));
+    assert_png(&view.join("figures/training_curves.png"));
+    assert!(view.join("summary.csv").is_file());
+    // The report's relative figure links resolve inside the view.
+    for line in md.lines().filter(|l| l.starts_with("![")) {
+        let link = &line[line.find("](").unwrap() + 2..line.len() - 1];
+        assert!(view.join(link).is_file(), "broken link {link}");
+    }
+    let r = run(&[]);
+    assert_eq!((r.ran(), r.cached()), (0, 12));
+    // A plot-only change reruns only the plot stage; SVG-only output drops the PNGs.
+    let r = run(&["plot.formats=[\"svg\"]"]);
+    assert_eq!((r.ran(), r.cached()), (1, 11));
+    assert!(view.join("figures/heatmap_ood_trot.svg").is_file());
+    assert!(!view.join("figures/heatmap_ood_trot.png").exists());
+}
