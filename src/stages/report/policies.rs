@@ -165,3 +165,62 @@ impl PolicyCatalog {
             .copied()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spec(blocks: &[GoalBlock], k: u32) -> GoalSpec {
+        GoalSpec {
+            blocks: blocks.to_vec(),
+            contact_horizon: k,
+        }
+    }
+
+    #[test]
+    fn presets_get_the_paper_labels_and_fixed_colours() {
+        use GoalBlock::*;
+        let goals = BTreeMap::from([
+            (
+                "vel_gait_con".to_string(),
+                spec(&[Velocity, Gait, Contact], 1),
+            ),
+            ("con".to_string(), spec(&[Contact], 1)),
+            ("con_k2".to_string(), spec(&[Contact], 2)),
+            ("wide".to_string(), spec(&[Velocity, Gait], 1)),
+        ]);
+        let c = PolicyCatalog::new(&goals);
+        let s = |n: &str| c.style(n);
+        assert_eq!((s("con").label.as_str(), s("con").color), ("Con.", 0));
+        assert_eq!(s("vel_gait_con").label, "Vel.+Gait+Con.");
+        assert_eq!(s("vel_gait_con").color, 2);
+        assert_eq!(
+            (s("wide").label.as_str(), s("wide").color),
+            ("Vel.+Gait", 1)
+        );
+        // Same blocks as `con` but K = 2: its own label and a colour no one else has.
+        assert_eq!(s("con_k2").label, "Con. (K=2)");
+        let colours: Vec<usize> = ["expert", "con", "con_k2", "vel_gait_con", "wide"]
+            .iter()
+            .map(|n| s(n).color)
+            .collect();
+        let mut unique = colours.clone();
+        unique.sort();
+        unique.dedup();
+        assert_eq!(unique.len(), colours.len(), "{colours:?}");
+        assert_eq!(s("unknown").label, "unknown");
+        assert_eq!(s("unknown").color, s("unknown").color);
+        assert_eq!(
+            c.ordered(["wide", "zzz", "expert", "con"]),
+            vec!["expert", "con", "wide", "zzz"]
+        );
+        assert_eq!(c.find_by_blocks(&[Contact], "con").unwrap().name, "con");
+        assert_eq!(
+            c.find_by_blocks(&[Contact, Gait, Velocity], "x")
+                .unwrap()
+                .name,
+            "vel_gait_con"
+        );
+        assert!(c.find_by_blocks(&[Phase], "phase").is_none());
+    }
+}
