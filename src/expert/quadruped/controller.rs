@@ -46,8 +46,9 @@ pub enum ExpertError {
 /// Fraction of the nominal-pose composite inertia the MPC uses. The legs are torque-controlled,
 /// not welded to the trunk, so the trunk answers a ground-force torque like a body of much less
 /// than the composite inertia; with the full composite inertia the 20 Hz loop over-corrects
-/// roll and diverges within 1 s standing, at 0.4 stand, trot and jump are stable (measured).
-pub const TRUNK_INERTIA_SCALE: f64 = 0.4;
+/// roll and diverges within 1 s standing; 0.4–0.5 keeps stand, trot and jump stable, 0.5 gave
+/// the most robust jumps (measured on the issue-4 grid).
+pub const TRUNK_INERTIA_SCALE: f64 = 0.5;
 
 /// Expert parameters.
 #[derive(Debug, Clone, PartialEq)]
@@ -508,7 +509,11 @@ impl Controller for QuadrupedMpcExpert {
                         acc: rot * s.acc,
                     };
                 }
-                self.tasks.push(FootTask::Swing(s));
+                self.tasks.push(if self.swing_in_base[i] {
+                    FootTask::FlightSwing(s)
+                } else {
+                    FootTask::Swing(s)
+                });
             }
         }
         self.whole_body.torques(

@@ -27,6 +27,11 @@ pub struct WholeBodyGains {
     pub swing_kp: Vector3<f64>,
     /// Cartesian swing damping (N s/m), world axes.
     pub swing_kd: Vector3<f64>,
+    /// Cartesian stiffness for swings in a flight phase (N/m): stiffer, since the legs then
+    /// hold their pose relative to the trunk.
+    pub flight_swing_kp: Vector3<f64>,
+    /// Cartesian damping for swings in a flight phase (N s/m).
+    pub flight_swing_kd: Vector3<f64>,
     /// Joint damping (N m s/rad) on every joint.
     pub joint_damping: f64,
     /// Use the spline acceleration feed-forward in swing.
@@ -38,6 +43,8 @@ impl Default for WholeBodyGains {
         Self {
             swing_kp: Vector3::new(150.0, 150.0, 150.0),
             swing_kd: Vector3::new(7.5, 7.5, 7.5),
+            flight_swing_kp: Vector3::new(300.0, 300.0, 300.0),
+            flight_swing_kd: Vector3::new(10.4, 10.4, 10.4),
             joint_damping: 0.2,
             swing_feedforward: true,
         }
@@ -51,6 +58,8 @@ pub enum FootTask {
     Stance(Vector3<f64>),
     /// Follow this swing sample.
     Swing(SwingSample),
+    /// Follow this swing sample with the flight-phase gains.
+    FlightSwing(SwingSample),
 }
 
 /// Workspace of the whole-body layer for one robot (allocation-free per tick).
@@ -123,7 +132,7 @@ impl WholeBody {
     ) {
         let v0 = self.joint_v0;
         let need_mass =
-            gains.swing_feedforward && tasks.iter().any(|t| matches!(t, FootTask::Swing(_)));
+            gains.swing_feedforward && tasks.iter().any(|t| !matches!(t, FootTask::Stance(_)));
         if need_mass {
             crba(model, data, q);
         }
@@ -142,11 +151,16 @@ impl WholeBody {
             self.foot_vel[i] = vel;
             let force = match task {
                 FootTask::Stance(f) => -f,
-                FootTask::Swing(s) => {
+                FootTask::Swing(s) | FootTask::FlightSwing(s) => {
+                    let (kp, kd) = match task {
+                        FootTask::FlightSwing(_) => {
+                            (&gains.flight_swing_kp, &gains.flight_swing_kd)
+                        }
+                        _ => (&gains.swing_kp, &gains.swing_kd),
+                    };
                     let e = s.pos - p;
                     let de = s.vel - vel;
-                    let mut fc =
-                        gains.swing_kp.component_mul(&e) + gains.swing_kd.component_mul(&de);
+                    let mut fc = kp.component_mul(&e) + kd.component_mul(&de);
                     if need_mass && dofs.len() == 3 {
                         let jdv = frame_jdot_v(model, data, q, v, frame)
                             .fixed_rows::<3>(0)
