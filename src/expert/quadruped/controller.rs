@@ -46,9 +46,13 @@ pub enum ExpertError {
 /// Fraction of the nominal-pose composite inertia the MPC uses. The legs are torque-controlled,
 /// not welded to the trunk, so the trunk answers a ground-force torque like a body of much less
 /// than the composite inertia; with the full composite inertia the 20 Hz loop over-corrects
-/// roll and diverges within 1 s standing; 0.4–0.5 keeps stand, trot and jump stable, 0.5 gave
-/// the most robust jumps (measured on the issue-4 grid).
-pub const TRUNK_INERTIA_SCALE: f64 = 0.5;
+/// roll and diverges within 1 s standing; 0.4–0.5 keeps stand, trot and jump stable (measured
+/// on the issue-4 grid).
+pub const TRUNK_INERTIA_SCALE: f64 = 0.4;
+
+/// Inertia scale used instead of [`TRUNK_INERTIA_SCALE`] while the active gait has a flight
+/// phase (jump): 0.5 made jumps robust on the grid, 0.4 gave the best trot velocity tracking.
+pub const FLIGHT_GAIT_INERTIA_SCALE: f64 = 0.5;
 
 /// Expert parameters.
 #[derive(Debug, Clone, PartialEq)]
@@ -121,6 +125,11 @@ impl ExpertConfig {
             yaw_accel_limit: 2.0,
         })
     }
+}
+
+/// Whether some phase of `gait` has every foot in the air.
+fn has_flight_phase(gait: &Gait) -> bool {
+    (0..200).any(|k| (0..gait.n_feet()).all(|i| !gait.in_stance(i, k as f64 / 200.0)))
 }
 
 /// MPC solve-time statistics of an expert run.
@@ -302,6 +311,18 @@ impl QuadrupedMpcExpert {
 
     fn replan(&mut self, state: &RobotState) {
         let t = state.t;
+        let scale = if has_flight_phase(self.scheduler.gait_at(t)) {
+            FLIGHT_GAIT_INERTIA_SCALE
+        } else {
+            TRUNK_INERTIA_SCALE
+        };
+        if self
+            .mpc
+            .set_inertia(self.cfg.mpc.inertia * (scale / TRUNK_INERTIA_SCALE))
+            .is_err()
+        {
+            self.failures += 1;
+        }
         let cfg = &self.cfg;
         let n = cfg.mpc.horizon;
         let dt = cfg.mpc.dt;

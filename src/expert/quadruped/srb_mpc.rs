@@ -389,6 +389,17 @@ impl SrbMpc {
         &self.cfg
     }
 
+    /// Changes the body-frame inertia (values only: cached solvers stay valid).
+    pub fn set_inertia(&mut self, inertia: Matrix3<f64>) -> Result<(), MpcError> {
+        let inv = inertia.try_inverse().ok_or(MpcError::Config {
+            key: "inertia",
+            msg: "must be invertible".into(),
+        })?;
+        self.cfg.inertia = inertia;
+        self.inertia_inv = inv;
+        Ok(())
+    }
+
     /// Number of distinct contact patterns seen (one solver each).
     pub fn cached_patterns(&self) -> usize {
         self.cache.len()
