@@ -80,6 +80,68 @@ fn smoke_runs_the_whole_dag_and_a_rerun_is_a_no_op() {
         }
         assert_eq!(csv.lines().count(), 1 + 2, "two episodes per controller");
     }
+
+    // Training on the smoke dataset reduces the loss.
+    for t in entries(dir.path(), "train") {
+        let cols = gaitlab::stages::table::read_f64_columns(
+            &t.join("out").join("curve.parquet"),
+            &["train_loss"],
+        )
+        .unwrap();
+        let loss = &cols[0];
+        assert!(
+            loss.len() >= 2 && loss[loss.len() - 1] < loss[0],
+            "train loss did not decrease: {loss:?}"
+        );
+    }
+
+    // The human-facing view: report and figures, real PNG and SVG files.
+    let view = dir.path().join("smoke");
+    let report = std::fs::read_to_string(view.join("report.md")).expect("report.md in the view");
+    assert!(
+        report.contains("con") && report.contains("vel_gait"),
+        "{report}"
+    );
+    let mut pngs = 0;
+    let mut svgs = 0;
+    for e in walk(&view) {
+        let bytes = std::fs::read(&e).unwrap();
+        match e.extension().and_then(|x| x.to_str()) {
+            Some("png") => {
+                assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{}", e.display());
+                pngs += 1;
+            }
+            Some("svg") => {
+                let text = String::from_utf8_lossy(&bytes);
+                assert!(
+                    text.contains("<svg") && text.contains("</svg>"),
+                    "{}",
+                    e.display()
+                );
+                svgs += 1;
+            }
+            _ => {}
+        }
+    }
+    assert!(
+        pngs >= 1 && svgs >= 1,
+        "figures in the view: {pngs} png, {svgs} svg"
+    );
+}
+
+fn walk(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    if let Ok(rd) = std::fs::read_dir(dir) {
+        for e in rd.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                out.extend(walk(&p));
+            } else {
+                out.push(p);
+            }
+        }
+    }
+    out
 }
 
 #[test]

@@ -239,6 +239,7 @@ impl Provider for Layer {
     }
 }
 
+#[allow(clippy::result_large_err)] // figment's own error type; converted once per file load
 fn to_dict(table: &toml::Table) -> Result<Dict, figment::Error> {
     FValue::serialize(table)?
         .into_dict()
@@ -407,6 +408,7 @@ fn normalize(path: &Path) -> PathBuf {
 }
 
 /// Parses one `--set a.b=value` argument: TOML value syntax, bare words taken as strings.
+#[allow(clippy::result_large_err)] // a Diagnostic carries the source line; errors are rare and cold
 pub fn parse_set(arg: &str) -> Result<(Vec<String>, toml::Value), Diagnostic> {
     let bad = |why: String| {
         Diagnostic::new(format!("bad --set `{arg}`"))

@@ -217,9 +217,14 @@ impl Default for ExpertWeights {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RolloutSection {
-    /// Number of nominal rollouts (default 100).
+    /// Number of nominal rollouts (default 100); with `target_samples`, the most to run.
     #[serde(default = "default_n_rollouts")]
     pub n_rollouts: u32,
+    /// Stop launching rollouts once the dataset holds this many rows (default: run all
+    /// `n_rollouts`). Rollouts run in fixed batches of 16 in index order, so the dataset is the
+    /// same at any thread count.
+    #[serde(default)]
+    pub target_samples: Option<u64>,
     /// Sampled (vx, vy, duration, gait) segments per rollout (default 1; the paper's biped uses 5).
     #[serde(default = "default_segments")]
     pub segments_per_rollout: u32,
@@ -284,6 +289,7 @@ impl Default for RolloutSection {
     fn default() -> Self {
         Self {
             n_rollouts: default_n_rollouts(),
+            target_samples: None,
             segments_per_rollout: default_segments(),
             vx: default_vx(),
             vy: default_vy(),

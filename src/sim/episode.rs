@@ -126,7 +126,7 @@ pub fn run_episode(
     for k in 0..steps {
         if k % decimation == 0 {
             let state = sim.state();
-            if options.record_every > 0 && tick % options.record_every == 0 {
+            if options.record_every > 0 && tick.is_multiple_of(options.record_every) {
                 trace.push(sample(state));
             }
             tick += 1;

@@ -63,14 +63,11 @@ impl EvalStage {
             json!({ "vx": cfg.rollout.vx, "vy": cfg.rollout.vy, "gaits": cfg.rollout.gaits });
         let dir = robot_dir(resolved);
         let mut files = serde_json::Map::new();
-        for name in ["robot.toml"] {
-            let f = dir.join(name);
-            files.insert(
-                f.display().to_string(),
-                json!(crate::engine::key::file_digest(&f)
-                    .map_err(|e| format!("{}: {e}", f.display()))?),
-            );
-        }
+        // The robot description (gains, limits, termination) is read from outside src/.
+        let f = dir.join("robot.toml");
+        let digest =
+            crate::engine::key::file_digest(&f).map_err(|e| format!("{}: {e}", f.display()))?;
+        files.insert(f.display().to_string(), json!(digest));
         params["robot_files"] = serde_json::Value::Object(files);
         if let Driver::Policy { name, action, .. } = &driver {
             params["policy"] = json!(name);

@@ -26,12 +26,18 @@ pub fn register(pipeline: Pipeline) -> Pipeline {
 }
 
 /// One plot instance after every train and eval instance (none without eval grids).
-fn plot_instances(resolved: &Resolved, made: &[StageInstance]) -> Result<Vec<StageInstance>, StageError> {
+fn plot_instances(
+    resolved: &Resolved,
+    made: &[StageInstance],
+) -> Result<Vec<StageInstance>, StageError> {
     if resolved.config.eval.is_empty() {
         return Ok(Vec::new());
     }
     let mut inst = StageInstance::new("plot", plot::Plot::new(&resolved.config));
-    for m in made.iter().filter(|m| matches!(m.stage.name(), "train" | "eval")) {
+    for m in made
+        .iter()
+        .filter(|m| matches!(m.stage.name(), "train" | "eval"))
+    {
         inst = inst.after(m.id.clone());
     }
     Ok(vec![inst])

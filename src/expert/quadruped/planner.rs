@@ -29,6 +29,9 @@ pub struct ContactPlanner {
     scheduler: GaitScheduler,
     pending: Vec<(f64, Gait)>,
     cmd: VelocityCommand,
+    /// The command as the expert follows it: ramped from rest at its acceleration limits.
+    cmd_now: VelocityCommand,
+    t_last: f64,
     next_replan: f64,
     started: bool,
     touchdowns: Vec<Vec<PlannedTouchdown>>,
@@ -44,6 +47,8 @@ impl ContactPlanner {
             initial: gait,
             pending: Vec::new(),
             cmd,
+            cmd_now: VelocityCommand::default(),
+            t_last: 0.0,
             next_replan: 0.0,
             started: false,
             touchdowns: Vec::new(),
@@ -80,8 +85,26 @@ impl ContactPlanner {
         if !self.started {
             self.scheduler = GaitScheduler::new(self.initial.clone(), t, 0.0);
             self.next_replan = t;
+            self.cmd_now = VelocityCommand::default();
+            self.t_last = t;
             self.started = true;
         }
+        // Follow the command exactly as the expert does (QuadrupedMpcExpert::act), so the
+        // footholds a policy is conditioned on are the ones the expert would plan.
+        let dt_tick = (t - self.t_last).max(0.0);
+        self.t_last = t;
+        let step = |now: f64, target: f64, rate: f64| {
+            now + (target - now).clamp(-rate * dt_tick, rate * dt_tick)
+        };
+        self.cmd_now = VelocityCommand {
+            vx: step(self.cmd_now.vx, self.cmd.vx, self.cfg.accel_limit),
+            vy: step(self.cmd_now.vy, self.cmd.vy, self.cfg.accel_limit),
+            yaw_rate: step(
+                self.cmd_now.yaw_rate,
+                self.cmd.yaw_rate,
+                self.cfg.yaw_accel_limit,
+            ),
+        };
         while self.pending.first().is_some_and(|(tr, _)| *tr <= t + 1e-9) {
             let (tr, g) = self.pending.remove(0);
             self.scheduler.request_switch(tr.max(t), g)?;
@@ -99,7 +122,7 @@ impl ContactPlanner {
                 &self.cfg.foothold,
                 &self.scheduler,
                 &base,
-                &self.cmd,
+                &self.cmd_now,
                 t,
                 horizon,
                 self.cfg.time_cap,

@@ -30,6 +30,9 @@ pub use rollout::ROLLOUT_ID_STRIDE;
 /// reuse one dataset (a policy with K ≤ this reads the first K).
 pub const STORED_CONTACT_HORIZON: usize = 2;
 
+/// Rollouts per batch when collecting towards `target_samples`.
+const TARGET_BATCH: u32 = 16;
+
 /// Folder of the dataset inside the stage output.
 pub const DATASET_DIR: &str = "dataset";
 
@@ -167,14 +170,33 @@ impl Stage for CollectStage {
         let n = self.rollout.n_rollouts;
         let bar = ctx.progress(n as u64, "rollouts");
         let start = std::time::Instant::now();
-        let results: Vec<Result<rollout::RolloutResult, String>> = (0..n)
-            .into_par_iter()
-            .map(|i| {
-                let r = run_rollout(&rctx, i, super::seeds::item_seed(ctx.key, i as u64));
-                bar.inc(1);
-                r
-            })
-            .collect();
+        let run = |i: u32| {
+            let r = run_rollout(&rctx, i, super::seeds::item_seed(ctx.key, i as u64));
+            bar.inc(1);
+            r
+        };
+        let results: Vec<Result<rollout::RolloutResult, String>> = match self.rollout.target_samples
+        {
+            None => (0..n).into_par_iter().map(run).collect(),
+            Some(target) => {
+                // Fixed batches in index order: where collection stops does not depend on threads.
+                let mut all = Vec::new();
+                let mut rows = 0u64;
+                let mut next = 0u32;
+                while next < n && rows < target {
+                    let end = (next + TARGET_BATCH).min(n);
+                    let batch: Vec<_> = (next..end).into_par_iter().map(run).collect();
+                    rows += batch
+                        .iter()
+                        .filter_map(|r| r.as_ref().ok())
+                        .map(|r| r.writer.len() as u64)
+                        .sum::<u64>();
+                    all.extend(batch);
+                    next = end;
+                }
+                all
+            }
+        };
         bar.finish_and_clear();
         let mut kept = 0usize;
         let mut discarded: BTreeMap<String, usize> = BTreeMap::new();

@@ -179,7 +179,7 @@ impl Controller for Recorder<'_> {
         self.steer(state.t)?;
         self.maybe_snapshot(state);
         self.expert.act(state, command)?;
-        if self.tick % self.sample_every == 0 {
+        if self.tick.is_multiple_of(self.sample_every) {
             self.record(state, command)?;
         }
         self.tick += 1;

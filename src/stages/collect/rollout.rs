@@ -77,7 +77,7 @@ pub fn run_rollout(ctx: &RolloutContext, index: u32, seed: u64) -> Result<Rollou
     )?;
     let snapshots = match nominal {
         Outcome::Kept(writer, snapshots) => {
-            result.writer.merge(writer).map_err(|e| e.to_string())?;
+            result.writer.merge(*writer).map_err(|e| e.to_string())?;
             result.kept += 1;
             snapshots
         }
@@ -120,7 +120,7 @@ pub fn run_rollout(ctx: &RolloutContext, index: u32, seed: u64) -> Result<Rollou
                 ctx, &segments, id, true, snap.t, &p.q, &p.v, duration, None, &mut rng,
             )? {
                 Outcome::Kept(writer, _) => {
-                    result.writer.merge(writer).map_err(|e| e.to_string())?;
+                    result.writer.merge(*writer).map_err(|e| e.to_string())?;
                     result.kept += 1;
                 }
                 Outcome::Failed(reason) => *result.discarded.entry(reason).or_default() += 1,
@@ -131,7 +131,7 @@ pub fn run_rollout(ctx: &RolloutContext, index: u32, seed: u64) -> Result<Rollou
 }
 
 enum Outcome {
-    Kept(DatasetWriter, Vec<super::recorder::Snapshot>),
+    Kept(Box<DatasetWriter>, Vec<super::recorder::Snapshot>),
     Failed(String),
 }
 
@@ -185,7 +185,7 @@ fn run_one(
         return Err(e);
     }
     Ok(match out.termination {
-        None => Outcome::Kept(recorder.writer, recorder.snapshots),
+        None => Outcome::Kept(Box::new(recorder.writer), recorder.snapshots),
         Some(r) => Outcome::Failed(match out.message {
             Some(m) => format!("{r}: {m}"),
             None => r.to_string(),
