@@ -1,0 +1,531 @@
+//! `BipedDcmExpert`: Bolt's walking/running expert as a torque-actuated `sim::Controller`.
+//!
+//! Every tick: measure COM and DCM with our model, solve the stepper QP for the next step and
+//! the stance duration (walking) or stance plus flight (running), advance the swing foot towards
+//! the moving step, and map the stance force (centroidal controller) and the swing impedance to
+//! joint torques through the foot Jacobians. The stance switches when the planned time is up
+//! (after the flight when running); gait and command changes from the schedule take effect at
+//! the next touchdown.
+
+use std::sync::Arc;
+
+use nalgebra::{DMatrix, UnitQuaternion, Vector2, Vector3};
+
+use super::centroidal::{CentroidalController, CentroidalGains, CentroidalTarget};
+use super::dcm_stepper::{nominal_offset, DcmStepper, StepSolution, StepperInput, StepperWeights};
+use super::error::BipedError;
+use super::gait::{BipedGait, GaitParams};
+use super::impedance::ImpedanceGains;
+use super::swing::SwingTrajectory;
+use crate::goal::FootSwitch;
+use crate::robot::{
+    center_of_mass_velocity, com_from_placements, frame_jacobian_into, gravity_torques, FrameId,
+    RobotDescription, RobotModel, RobotData,
+};
+use crate::sim::{Controller, RobotState};
+
+/// A command segment: from time `t` on, this gait and velocity.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GaitCommand {
+    /// Start time of the segment, s (episode time).
+    pub t: f64,
+    /// Gait of the segment.
+    pub gait: BipedGait,
+    /// Commanded forward velocity (heading frame), m/s.
+    pub vx: f64,
+    /// Commanded lateral velocity (heading frame), m/s.
+    pub vy: f64,
+}
+
+/// Settings of the biped expert.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BipedExpertOptions {
+    /// Walking timing and bounds.
+    pub walk: GaitParams,
+    /// Running timing and bounds.
+    pub run: GaitParams,
+    /// Stepper QP weights.
+    pub weights: StepperWeights,
+    /// Centroidal controller gains.
+    pub centroidal: CentroidalGains,
+    /// Swing-foot impedance.
+    pub swing: ImpedanceGains,
+    /// Torque limit per joint, Nm (applied on top of the URDF effort limits).
+    pub torque_limit: f64,
+    /// How many future switches per foot the plan publishes.
+    pub horizon: usize,
+    /// Touchdown target height of the foot frame below its contact height, m (firm landings).
+    pub touchdown_depth: f64,
+    /// Per-step integral gain on the velocity error (stepper command = command + bias): removes
+    /// the steady drift the LIPM leaves on the real robot.
+    pub velocity_integral: f64,
+    /// Bound of the integrated velocity bias, m/s.
+    pub velocity_bias_limit: f64,
+}
+
+impl Default for BipedExpertOptions {
+    fn default() -> Self {
+        Self {
+            walk: GaitParams::walking(),
+            run: GaitParams::running(),
+            weights: StepperWeights::default(),
+            centroidal: CentroidalGains::default(),
+            swing: ImpedanceGains::swing(),
+            torque_limit: 1000.0,
+            horizon: 2,
+            touchdown_depth: 0.005,
+            velocity_integral: 0.3,
+            velocity_bias_limit: 0.6,
+        }
+    }
+}
+
+/// Per-foot swing bookkeeping.
+#[derive(Debug, Clone, Copy)]
+struct Swing {
+    trajectory: SwingTrajectory,
+    start_t: f64,
+}
+
+/// The DCM stepping expert for Bolt.
+pub struct BipedDcmExpert {
+    options: BipedExpertOptions,
+    model: Arc<RobotModel>,
+    data: RobotData,
+    feet: [FrameId; 2],
+    leg_joints: [[usize; 3]; 2],
+    foot_radius: f64,
+    torque_limits: Vec<f64>,
+    stepper: DcmStepper,
+    centroidal: CentroidalController,
+    schedule: Vec<GaitCommand>,
+    next_segment: usize,
+    gait: BipedGait,
+    pending_gait: Option<BipedGait>,
+    command: [f64; 2],
+    stance: usize,
+    step_start: f64,
+    stance_foot: Vector3<f64>,
+    plan: Option<StepSolution>,
+    flight_start: Option<f64>,
+    swings: [Swing; 2],
+    jacobian: DMatrix<f64>,
+    gravity: Vec<f64>,
+    switches: Vec<Vec<FootSwitch>>,
+    phase: f64,
+    steps_taken: usize,
+    last_t: f64,
+    com: Vector3<f64>,
+    step_start_com: Vector3<f64>,
+    velocity_bias: [f64; 2],
+}
+
+impl std::fmt::Debug for BipedDcmExpert {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("BipedDcmExpert")
+            .field("gait", &self.gait)
+            .field("command", &self.command)
+            .field("stance", &self.stance)
+            .finish_non_exhaustive()
+    }
+}
+
+impl BipedDcmExpert {
+    /// An expert for a two-footed robot (feet in description order: left, right) with a
+    /// command schedule; the first segment applies from the start.
+    pub fn new(
+        desc: &RobotDescription,
+        options: BipedExpertOptions,
+        schedule: Vec<GaitCommand>,
+    ) -> Result<Self, BipedError> {
+        let robot_err = |what: String| BipedError::Robot { robot: desc.name.clone(), what };
+        if desc.foot_frames.len() != 2 {
+            return Err(robot_err(format!("expected 2 feet, got {}", desc.foot_frames.len())));
+        }
+        let model = desc.model.clone();
+        let joint_offset = model.joint_v_offset();
+        let mut leg_joints = [[0usize; 3]; 2];
+        for (f, name) in desc.feet.iter().enumerate() {
+            let prefix: String = name.chars().take(2).collect();
+            let idx: Vec<usize> = model
+                .joint_names()
+                .iter()
+                .enumerate()
+                .filter(|(_, j)| j.starts_with(&prefix))
+                .map(|(i, _)| i)
+                .collect();
+            if idx.len() != 3 {
+                return Err(robot_err(format!("foot `{name}`: expected 3 joints named {prefix}_*, got {}", idx.len())));
+            }
+            leg_joints[f] = [idx[0] + joint_offset, idx[1] + joint_offset, idx[2] + joint_offset];
+        }
+        let mut schedule = schedule;
+        schedule.sort_by(|a, b| a.t.total_cmp(&b.t));
+        let first = schedule.first().copied().unwrap_or(GaitCommand { t: 0.0, gait: BipedGait::Walk, vx: 0.0, vy: 0.0 });
+        let stepper = DcmStepper::new(options.weights)?;
+        let centroidal = CentroidalController::new(options.centroidal, model.total_mass());
+        let torque_limits = desc.torque_limits.iter().map(|l| l.min(options.torque_limit)).collect();
+        let nv = model.nv();
+        let data = model.new_data();
+        let swing = Swing { trajectory: SwingTrajectory::start(Vector3::zeros(), 0.05), start_t: 0.0 };
+        Ok(Self {
+            options,
+            feet: [desc.foot_frames[0], desc.foot_frames[1]],
+            leg_joints,
+            foot_radius: desc.foot_radius,
+            torque_limits,
+            stepper,
+            centroidal,
+            schedule,
+            next_segment: 1,
+            gait: first.gait,
+            pending_gait: None,
+            command: [first.vx, first.vy],
+            stance: 0,
+            step_start: 0.0,
+            stance_foot: Vector3::zeros(),
+            plan: None,
+            flight_start: None,
+            swings: [swing, swing],
+            jacobian: DMatrix::zeros(6, nv),
+            gravity: vec![0.0; nv],
+            switches: vec![Vec::new(), Vec::new()],
+            phase: 0.0,
+            steps_taken: 0,
+            last_t: 0.0,
+            com: Vector3::zeros(),
+            step_start_com: Vector3::zeros(),
+            velocity_bias: [0.0; 2],
+            data,
+            model,
+        })
+    }
+}
+
+impl BipedDcmExpert {
+    /// The active gait.
+    pub fn gait(&self) -> BipedGait {
+        self.gait
+    }
+
+    /// The commanded velocity (vx, vy), heading frame.
+    pub fn command(&self) -> [f64; 2] {
+        self.command
+    }
+
+    /// Index of the stance foot (0 = left, 1 = right in description order).
+    pub fn stance(&self) -> usize {
+        self.stance
+    }
+
+    /// Whether the robot is in a planned flight phase.
+    pub fn in_flight(&self) -> bool {
+        self.flight_start.is_some()
+    }
+
+    /// The last stepper solution.
+    pub fn plan(&self) -> Option<&StepSolution> {
+        self.plan.as_ref()
+    }
+
+    /// Steps completed so far.
+    pub fn steps_taken(&self) -> usize {
+        self.steps_taken
+    }
+
+    /// The published plan: `switches()[foot][k]`, the k-th next contact switch of each foot
+    /// (touchdown targets in the base frame), `options.horizon` per foot.
+    pub fn switches(&self) -> &[Vec<FootSwitch>] {
+        &self.switches
+    }
+
+    /// Phase of the current gait cycle (two steps) in [0, 1).
+    pub fn phase(&self) -> f64 {
+        self.phase
+    }
+
+    fn params(&self) -> GaitParams {
+        match self.gait {
+            BipedGait::Walk => self.options.walk,
+            BipedGait::Run => self.options.run,
+        }
+    }
+
+    fn apply_schedule(&mut self, t: f64) {
+        while self.next_segment < self.schedule.len() && self.schedule[self.next_segment].t <= t {
+            let seg = self.schedule[self.next_segment];
+            self.command = [seg.vx, seg.vy];
+            if seg.gait != self.gait {
+                self.pending_gait = Some(seg.gait);
+            }
+            self.next_segment += 1;
+        }
+    }
+
+    /// Ends the current step: the other foot becomes the stance foot at its measured position.
+    fn switch_stance(&mut self, state: &RobotState, t: f64) {
+        let span = t - self.step_start;
+        let old = self.stance;
+        self.stance = 1 - old;
+        self.stance_foot = state.foot_pos[self.stance];
+        self.step_start = t;
+        if self.flight_start.take().is_none() {
+            // Walking: the old stance foot lifts off now; when running it left at take-off.
+            self.swings[old] = Swing {
+                trajectory: SwingTrajectory::start(state.foot_pos[old], self.params().swing_apex),
+                start_t: t,
+            };
+        }
+        if span > 0.05 {
+            let yaw = state.base_rpy().z;
+            let avg = nalgebra::Rotation2::new(-yaw) * ((self.com - self.step_start_com).xy() / span);
+            let lim = self.options.velocity_bias_limit;
+            for i in 0..2 {
+                let e = self.command[i] - avg[i];
+                self.velocity_bias[i] = (self.velocity_bias[i] + self.options.velocity_integral * e).clamp(-lim, lim);
+            }
+        }
+        self.step_start_com = self.com;
+        if let Some(g) = self.pending_gait.take() {
+            self.gait = g;
+        }
+        self.plan = None;
+        self.steps_taken += 1;
+    }
+
+    fn ground_height(&self) -> f64 {
+        self.foot_radius - self.options.touchdown_depth
+    }
+
+    fn leg_torques(&self, foot: usize, force: Vector3<f64>, tau: &mut [f64]) {
+        for (k, &c) in self.leg_joints[foot].iter().enumerate() {
+            let mut s = 0.0;
+            for r in 0..3 {
+                s += self.jacobian[(r, c)] * force[r];
+            }
+            tau[self.leg_joints[foot][k] - self.model.joint_v_offset()] += s;
+        }
+    }
+
+    /// Relative velocity of a foot with respect to the base origin due to the leg joints.
+    fn leg_velocity(&self, foot: usize, v: &nalgebra::DVector<f64>) -> Vector3<f64> {
+        let mut out = Vector3::zeros();
+        for &c in &self.leg_joints[foot] {
+            for r in 0..3 {
+                out[r] += self.jacobian[(r, c)] * v[c];
+            }
+        }
+        out
+    }
+
+    fn publish(&mut self, state: &RobotState, t: f64, yaw: f64) {
+        let p = self.params();
+        let horizon = self.options.horizon;
+        let base = state.base_position();
+        let rot = state.base_orientation();
+        let to_base = |w: Vector2<f64>, z: f64| {
+            let b = rot.inverse() * (Vector3::new(w.x, w.y, z) - base);
+            [b.x, b.y, b.z]
+        };
+        for s in self.switches.iter_mut() {
+            s.clear();
+        }
+        let Some(plan) = self.plan else { return };
+        let t_step = t - self.step_start;
+        let (mut liftoff, mut landing) = match self.flight_start {
+            Some(f0) => (-1.0, plan.flight - (t - f0)),
+            None => (plan.duration - t_step, plan.duration - t_step + plan.flight),
+        };
+        let mut stance = self.stance;
+        let mut target = plan.step;
+        let heading = nalgebra::Rotation2::new(yaw);
+        let flight_nom = if p.has_flight() { p.flight } else { 0.0 };
+        let z = self.foot_radius;
+        while self.switches.iter().any(|s| s.len() < horizon) {
+            if liftoff >= 0.0 && self.switches[stance].len() < horizon {
+                self.switches[stance].push(FootSwitch { in_contact_after: false, target_base: [0.0; 3], time_to_switch: liftoff });
+            }
+            let other = 1 - stance;
+            if self.switches[other].len() < horizon {
+                self.switches[other].push(FootSwitch {
+                    in_contact_after: true,
+                    target_base: to_base(target, z),
+                    time_to_switch: landing.max(0.0),
+                });
+            }
+            // The following step is taken as nominal.
+            let (step, _) = nominal_offset(&p, other == 0, self.command, p.tau_nominal(), flight_nom);
+            target += heading * step;
+            liftoff = landing.max(0.0) + p.stance;
+            landing = liftoff + flight_nom;
+            stance = other;
+        }
+        let period = plan.duration + plan.flight;
+        let within = match self.flight_start {
+            Some(f0) => (plan.duration + (t - f0)) / period.max(1e-6),
+            None => t_step / period.max(1e-6),
+        };
+        self.phase = (0.5 * self.stance as f64 + 0.5 * within.clamp(0.0, 0.999)).rem_euclid(1.0);
+    }
+
+    fn step(&mut self, state: &RobotState, tau: &mut [f64]) -> Result<(), BipedError> {
+        let t = state.t;
+        let dt = (t - self.last_t).clamp(1e-4, 0.01);
+        self.last_t = t;
+        self.apply_schedule(t);
+        let q = &state.q;
+        let v = &state.v;
+        let g = gravity_torques(&self.model, &mut self.data, q);
+        self.gravity.copy_from_slice(g.as_slice());
+        let com_vel = center_of_mass_velocity(&self.model, &mut self.data, q, v);
+        let com = com_from_placements(&self.model, &self.data);
+        self.com = com;
+        let rot: UnitQuaternion<f64> = state.base_orientation();
+        let yaw = rot.euler_angles().2;
+        let base = state.base_position();
+        let base_vel = state.base_linear_velocity_world();
+        let omega_world = state.base_angular_velocity_world();
+
+        let mut p = self.params();
+        let t_step = t - self.step_start;
+        if self.flight_start.is_none() {
+            let input = StepperInput {
+                t: t_step,
+                dcm: com.xy() + com_vel.xy() / p.omega,
+                stance_foot: self.stance_foot.xy(),
+                com_velocity: com_vel.xy(),
+                yaw,
+                stance_is_left: self.stance == 0,
+                command: [self.command[0] + self.velocity_bias[0], self.command[1] + self.velocity_bias[1]],
+                gait: p,
+            };
+            let sol = self.stepper.solve(&input)?;
+            self.plan = Some(sol);
+            if t_step + 0.5 * dt >= sol.duration {
+                if p.has_flight() && sol.flight > 0.02 {
+                    self.flight_start = Some(t);
+                    let old = self.stance;
+                    self.swings[old] = Swing {
+                        trajectory: SwingTrajectory::start(state.foot_pos[old], p.swing_apex),
+                        start_t: t,
+                    };
+                } else {
+                    self.switch_stance(state, t);
+                    return self.step(state, tau);
+                }
+            }
+        } else if let (Some(f0), Some(plan)) = (self.flight_start, self.plan) {
+            let other = 1 - self.stance;
+            let elapsed = t - f0;
+            if elapsed + 0.5 * dt >= plan.flight || (state.contact[other] && elapsed > 0.5 * plan.flight) {
+                self.switch_stance(state, t);
+                return self.step(state, tau);
+            }
+        }
+        p = self.params();
+        let plan = self.plan.ok_or_else(|| BipedError::Solve { t, status: "no plan".into() })?;
+
+        for x in tau.iter_mut() {
+            *x = 0.0;
+        }
+        let ground = self.ground_height();
+        let upright = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
+        let swing_foot = 1 - self.stance;
+        let step_end = self.step_start + plan.duration;
+        let landing_t = match self.flight_start {
+            Some(f0) => f0 + plan.flight,
+            None => step_end + plan.flight,
+        };
+        for foot in 0..2 {
+            frame_jacobian_into(&self.model, &self.data, self.feet[foot], &mut self.jacobian);
+            let foot_pos = self.data.frame_position(self.feet[foot]);
+            let airborne_stance = foot == self.stance && self.flight_start.is_some();
+            if foot == self.stance && !airborne_stance {
+                let (z_d, vz_d, az_d) = if p.has_flight() {
+                    // Compress and extend so that take-off reaches the vertical speed of the
+                    // planned flight: z = z0 − δ sin(πs), δπ/T = g t_f / 2.
+                    let period = plan.duration.max(0.02);
+                    let delta = crate::robot::GRAVITY * plan.flight * period / (2.0 * std::f64::consts::PI);
+                    let w = std::f64::consts::PI / period;
+                    let s = (w * t_step).min(std::f64::consts::PI);
+                    (p.com_height - delta * s.sin(), -delta * w * s.cos(), delta * w * w * s.sin())
+                } else {
+                    (p.com_height, 0.0, 0.0)
+                };
+                let target = CentroidalTarget {
+                    com: Vector3::new(com.x, com.y, z_d),
+                    com_velocity: Vector3::new(com_vel.x, com_vel.y, vz_d),
+                    com_acceleration: Vector3::new(0.0, 0.0, az_d),
+                    orientation: upright,
+                };
+                let (mut f, m) = self.centroidal.desired_wrench(&target, com, com_vel, rot, omega_world);
+                // The stepper assumes the LIPM: the stance force points from the foot to the COM.
+                let lever = com - foot_pos;
+                if lever.z > 0.05 {
+                    f.x += f.z * lever.x / lever.z;
+                    f.y += f.z * lever.y / lever.z;
+                }
+                let grf = self.centroidal.distribute(f, m, foot_pos - com);
+                self.leg_torques(foot, -grf, tau);
+            } else {
+                let (target, end_t) = if foot == swing_foot {
+                    (Vector3::new(plan.step.x, plan.step.y, ground), landing_t)
+                } else {
+                    // Airborne former stance foot: tuck under its hip until it gets a step.
+                    let side = if foot == 0 { 1.0 } else { -1.0 };
+                    let hip = base.xy() + nalgebra::Rotation2::new(yaw) * Vector2::new(0.0, side * 0.5 * p.lateral_offset);
+                    let end = landing_t + p.stance + p.flight;
+                    (Vector3::new(hip.x, hip.y, ground), end)
+                };
+                let sw = &mut self.swings[foot];
+                let elapsed = t - sw.start_t;
+                sw.trajectory.apex = p.swing_apex;
+                sw.trajectory.advance(dt, target, elapsed, (end_t - sw.start_t).max(elapsed + dt));
+                let desired_rel = sw.trajectory.position - base;
+                let desired_vel = sw.trajectory.velocity - base_vel;
+                let rel = foot_pos - base;
+                let rel_vel = self.leg_velocity(foot, v);
+                let force = self.options.swing.force(desired_rel - rel, desired_vel - rel_vel);
+                self.leg_torques(foot, force, tau);
+                let off = self.model.joint_v_offset();
+                for &c in &self.leg_joints[foot] {
+                    tau[c - off] += self.gravity[c];
+                }
+            }
+        }
+        for (x, lim) in tau.iter_mut().zip(&self.torque_limits) {
+            *x = x.clamp(-lim, *lim);
+        }
+        self.publish(state, t, yaw);
+        Ok(())
+    }
+}
+
+impl Controller for BipedDcmExpert {
+    fn reset(&mut self, state: &RobotState) {
+        self.stance = 0;
+        self.step_start = state.t;
+        self.last_t = state.t - 0.001;
+        self.stance_foot = state.foot_pos[0];
+        self.plan = None;
+        self.flight_start = None;
+        self.pending_gait = None;
+        self.next_segment = 1;
+        if let Some(first) = self.schedule.first() {
+            self.gait = first.gait;
+            self.command = [first.vx, first.vy];
+        }
+        self.steps_taken = 0;
+        self.velocity_bias = [0.0; 2];
+        self.com = crate::robot::center_of_mass(&self.model, &mut self.data, &state.q);
+        self.step_start_com = self.com;
+        let apex = self.params().swing_apex;
+        for f in 0..2 {
+            self.swings[f] = Swing { trajectory: SwingTrajectory::start(state.foot_pos[f], apex), start_t: state.t };
+        }
+    }
+
+    fn act(&mut self, state: &RobotState, command: &mut [f64]) -> Result<(), String> {
+        self.step(state, command).map_err(|e| e.to_string())
+    }
+}

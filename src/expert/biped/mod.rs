@@ -1,0 +1,32 @@
+//! Bolt (point-footed biped) expert: the reactive_planners DCM step-location and step-timing QP
+//! (clarabel, every control tick), swing-foot trajectories re-targeted to the moving step, a
+//! centroidal force controller through the stance leg and per-phase impedance control.
+//!
+//! Public API:
+//! - [`BipedGait`], [`GaitParams`]: walk/run timing, DCM frequency and bounds (Bolt's step
+//!   timing lives here, not in `crate::gait`).
+//! - [`DcmStepper`] (`new`, `solve(&StepperInput) -> Result<StepSolution, BipedError>`) and
+//!   [`nominal_offset`]: the QP and its periodic-gait nominal values.
+//! - [`SwingTrajectory`]: quintic swing to a moving target with a fixed apex.
+//! - [`CentroidalController`], [`ImpedanceGains`]: stance force and joint torques.
+//! - [`BipedDcmExpert`]: the `sim::Controller`, with [`GaitCommand`] schedules and a published
+//!   plan ([`BipedDcmExpert::switches`], [`BipedDcmExpert::phase`]).
+//! - [`run_grid`], [`GridRow`]: survival and velocity error over a command grid.
+
+mod centroidal;
+mod controller;
+mod dcm_stepper;
+mod error;
+mod gait;
+mod grid;
+mod impedance;
+mod swing;
+
+pub use centroidal::{CentroidalController, CentroidalGains, CentroidalTarget};
+pub use impedance::ImpedanceGains;
+pub use controller::{BipedDcmExpert, BipedExpertOptions, GaitCommand};
+pub use dcm_stepper::{nominal_offset, DcmStepper, StepSolution, StepperInput, StepperWeights};
+pub use error::BipedError;
+pub use gait::{BipedGait, GaitParams};
+pub use grid::{grid_commands, run_expert_episode, run_grid, GridRow};
+pub use swing::SwingTrajectory;
