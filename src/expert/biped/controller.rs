@@ -61,6 +61,8 @@ pub struct BipedExpertOptions {
     pub velocity_integral: f64,
     /// Bound of the integrated velocity bias, m/s.
     pub velocity_bias_limit: f64,
+    /// The stepper follows a command changing at most this fast, m/s².
+    pub command_acceleration: f64,
 }
 
 impl Default for BipedExpertOptions {
@@ -74,8 +76,9 @@ impl Default for BipedExpertOptions {
             torque_limit: 1000.0,
             horizon: 2,
             touchdown_depth: 0.005,
-            velocity_integral: 0.3,
-            velocity_bias_limit: 0.6,
+            velocity_integral: 0.15,
+            velocity_bias_limit: 0.4,
+            command_acceleration: 1.0,
         }
     }
 }
@@ -118,6 +121,7 @@ pub struct BipedDcmExpert {
     com: Vector3<f64>,
     step_start_com: Vector3<f64>,
     velocity_bias: [f64; 2],
+    ramped: [f64; 2],
 }
 
 impl std::fmt::Debug for BipedDcmExpert {
@@ -196,6 +200,7 @@ impl BipedDcmExpert {
             com: Vector3::zeros(),
             step_start_com: Vector3::zeros(),
             velocity_bias: [0.0; 2],
+            ramped: [0.0; 2],
             data,
             model,
         })
@@ -281,7 +286,7 @@ impl BipedDcmExpert {
             let avg = nalgebra::Rotation2::new(-yaw) * ((self.com - self.step_start_com).xy() / span);
             let lim = self.options.velocity_bias_limit;
             for i in 0..2 {
-                let e = self.command[i] - avg[i];
+                let e = self.ramped[i] - avg[i];
                 self.velocity_bias[i] = (self.velocity_bias[i] + self.options.velocity_integral * e).clamp(-lim, lim);
             }
         }
@@ -354,7 +359,7 @@ impl BipedDcmExpert {
                 });
             }
             // The following step is taken as nominal.
-            let (step, _) = nominal_offset(&p, other == 0, self.command, p.tau_nominal(), flight_nom);
+            let (step, _) = nominal_offset(&p, other == 0, self.ramped, p.tau_nominal(), flight_nom);
             target += heading * step;
             liftoff = landing.max(0.0) + p.stance;
             landing = liftoff + flight_nom;
@@ -373,6 +378,10 @@ impl BipedDcmExpert {
         let dt = (t - self.last_t).clamp(1e-4, 0.01);
         self.last_t = t;
         self.apply_schedule(t);
+        let dv = self.options.command_acceleration * dt;
+        for i in 0..2 {
+            self.ramped[i] += (self.command[i] - self.ramped[i]).clamp(-dv, dv);
+        }
         let q = &state.q;
         let v = &state.v;
         let g = gravity_torques(&self.model, &mut self.data, q);
@@ -396,7 +405,7 @@ impl BipedDcmExpert {
                 com_velocity: com_vel.xy(),
                 yaw,
                 stance_is_left: self.stance == 0,
-                command: [self.command[0] + self.velocity_bias[0], self.command[1] + self.velocity_bias[1]],
+                command: [self.ramped[0] + self.velocity_bias[0], self.ramped[1] + self.velocity_bias[1]],
                 gait: p,
             };
             let sol = self.stepper.solve(&input)?;
@@ -517,6 +526,7 @@ impl Controller for BipedDcmExpert {
         }
         self.steps_taken = 0;
         self.velocity_bias = [0.0; 2];
+        self.ramped = [0.0; 2];
         self.com = crate::robot::center_of_mass(&self.model, &mut self.data, &state.q);
         self.step_start_com = self.com;
         let apex = self.params().swing_apex;

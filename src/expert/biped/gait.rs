@@ -73,7 +73,7 @@ impl GaitParams {
         Self {
             omega: (GRAVITY / 0.30).sqrt(),
             stance: 0.25,
-            stance_bounds: [0.1, 0.35],
+            stance_bounds: [0.15, 0.35],
             flight: 0.0,
             flight_height_bounds: [0.0, 0.0],
             length_bounds: [-0.2, 0.2],

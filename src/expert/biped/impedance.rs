@@ -14,7 +14,7 @@ pub struct ImpedanceGains {
 impl ImpedanceGains {
     /// The walking swing gains.
     pub fn swing() -> Self {
-        Self { kp: [30.0, 30.0, 75.0], kd: [1.0, 1.0, 1.0] }
+        Self { kp: [100.0, 100.0, 150.0], kd: [2.0, 2.0, 2.0] }
     }
 
     /// The force on the foot for a position and velocity error.
