@@ -1,21 +1,83 @@
-//! Bolt's DCM expert in the simulator: walking forward, running, and the published plan.
+//! Bolt's DCM expert in the simulator: walking forward, the published plan, and running.
 
 use std::path::Path;
 use std::sync::Arc;
 
-use gaitlab::expert::biped::{run_expert_episode, BipedExpertOptions, BipedGait, GaitCommand};
+use gaitlab::expert::biped::{run_expert_episode, BipedDcmExpert, BipedExpertOptions, BipedGait, GaitCommand};
 use gaitlab::robot::RobotDescription;
+use gaitlab::sim::{Controller, SimOptions, Simulator, TerminationLimits};
 
 fn bolt() -> Arc<RobotDescription> {
     Arc::new(RobotDescription::load(Path::new("robots/bolt")).expect("bolt description"))
 }
 
 #[test]
-fn debug_walk() {
+fn walking_at_0_3_survives_and_moves_forward() {
     let desc = bolt();
-    for vx in [0.0, 0.3] {
-        let sched = vec![GaitCommand { t: 0.0, gait: BipedGait::Walk, vx, vy: 0.0 }];
-        let out = run_expert_episode(&desc, &BipedExpertOptions::default(), sched, 3.0).unwrap();
-        println!("vx {vx}: survived {} {:?} {:?} mean v {:?} z {:?}", out.survived_s, out.termination, out.message, out.mean_velocity, out.base_height);
+    let sched = vec![GaitCommand { t: 0.0, gait: BipedGait::Walk, vx: 0.3, vy: 0.0 }];
+    let out = run_expert_episode(&desc, &BipedExpertOptions::default(), sched, 3.0).unwrap();
+    assert!(out.survived(), "fell at {} s: {:?} {:?}", out.survived_s, out.termination, out.message);
+    assert!((out.mean_velocity[0] - 0.3).abs() < 0.15, "mean vx {}", out.mean_velocity[0]);
+    assert!(out.base_height[1] > 0.25, "final base height {}", out.base_height[1]);
+}
+
+/// Steps the expert by hand, checking the published plan and counting flight ticks.
+fn drive(gait: BipedGait, vx: f64, seconds: f64) -> (f64, usize, usize) {
+    let desc = bolt();
+    let mut sim = Simulator::new(desc.clone(), SimOptions::default()).unwrap();
+    sim.set_state(&desc.nominal_q(), &nalgebra::DVector::zeros(desc.model.nv())).unwrap();
+    let sched = vec![GaitCommand { t: 0.0, gait, vx, vy: 0.0 }];
+    let mut ex = BipedDcmExpert::new(&desc, BipedExpertOptions::default(), sched).unwrap();
+    ex.reset(sim.state());
+    let limits = TerminationLimits::from_description(&desc);
+    let mut cmd = vec![0.0; 6];
+    let mut flight_ticks = 0;
+    let n = (seconds / 0.001) as usize;
+    for k in 0..n {
+        let s = sim.state().clone();
+        ex.act(&s, &mut cmd).unwrap();
+        let sw = ex.switches();
+        assert_eq!(sw.len(), 2);
+        for foot in sw {
+            assert_eq!(foot.len(), 2, "two switches per foot");
+            assert!(foot.iter().all(|f| f.time_to_switch >= 0.0 && f.time_to_switch < 1.0));
+            assert!(foot.windows(2).all(|w| w[0].time_to_switch <= w[1].time_to_switch));
+            // Touchdown targets lie below the base, lift-offs carry zeros.
+            for f in foot {
+                if f.in_contact_after {
+                    assert!(f.target_base[2] < -0.15, "target {:?}", f.target_base);
+                } else {
+                    assert_eq!(f.target_base, [0.0; 3]);
+                }
+            }
+        }
+        assert!((0.0..1.0).contains(&ex.phase()));
+        assert!(cmd.iter().all(|t| t.is_finite() && t.abs() <= 1000.0));
+        sim.step(&cmd).unwrap();
+        let st = sim.state();
+        if k > 200 && !st.contact[0] && !st.contact[1] {
+            flight_ticks += 1;
+        }
+        if limits.check(st).is_some() {
+            return (st.t, ex.steps_taken(), flight_ticks);
+        }
     }
+    (seconds, ex.steps_taken(), flight_ticks)
+}
+
+#[test]
+fn walking_publishes_a_consistent_plan_and_keeps_a_foot_down() {
+    let (survived, steps, flight) = drive(BipedGait::Walk, 0.2, 2.0);
+    assert!(survived >= 2.0, "fell at {survived}");
+    assert!(steps >= 6, "{steps} steps in 2 s");
+    assert!(flight < 100, "walking with {flight} ms airborne");
+}
+
+#[test]
+fn running_in_place_survives_two_seconds_with_flight_phases() {
+    let (survived, steps, flight) = drive(BipedGait::Run, 0.0, 2.0);
+    assert!(survived >= 2.0, "fell at {survived}");
+    assert!(steps >= 5, "{steps} steps in 2 s");
+    eprintln!("running: {steps} steps, {flight} ms airborne");
+    assert!(flight > 200, "only {flight} ms airborne in 2 s");
 }

@@ -207,7 +207,6 @@ impl DcmStepper {
     pub fn solve(&mut self, input: &StepperInput) -> Result<StepSolution, BipedError> {
         let g = &input.gait;
         let w = g.omega;
-        let side = if input.stance_is_left { 1.0 } else { -1.0 };
         let rot = Rotation2::new(input.yaw);
         let to_local = |p: Vector2<f64>| rot.inverse() * p;
         let dcm = to_local(input.dcm - input.stance_foot);
@@ -276,8 +275,14 @@ impl DcmStepper {
         }
         let x = &self.solver.solution.x;
         let tau = x[2].clamp(tau_min, tau_max);
-        let flight = if g.has_flight() { x[5].max(0.0) } else { 0.0 };
-        let _ = side;
+        // The flight bounds were linearised in τ; project onto the exact ballistic interval.
+        let flight = if g.has_flight() {
+            let lo = g.nominal_flight(tau, g.flight_height_bounds[0]).max(0.0);
+            let hi = g.nominal_flight(tau, g.flight_height_bounds[1]).max(lo);
+            x[5].clamp(lo, hi)
+        } else {
+            0.0
+        };
         Ok(StepSolution {
             step: input.stance_foot + rot * Vector2::new(x[0], x[1]),
             tau,

@@ -14,7 +14,7 @@ pub struct ImpedanceGains {
 impl ImpedanceGains {
     /// The walking swing gains.
     pub fn swing() -> Self {
-        Self { kp: [100.0, 100.0, 150.0], kd: [2.0, 2.0, 2.0] }
+        Self { kp: [150.0, 150.0, 200.0], kd: [3.0, 3.0, 3.0] }
     }
 
     /// The force on the foot for a position and velocity error.
