@@ -6,8 +6,8 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use gaitlab::expert::biped::{
-    nominal_offset, run_expert_episode, BipedExpertOptions, BipedGait, DcmStepper, GaitCommand, GaitParams,
-    StepperInput, StepperWeights,
+    nominal_offset, run_expert_episode, BipedExpertOptions, BipedGait, DcmStepper, GaitCommand,
+    GaitParams, StepperInput, StepperWeights,
 };
 use gaitlab::robot::RobotDescription;
 use nalgebra::Vector2;
@@ -27,7 +27,8 @@ fn main() {
         for k in 0..5000 {
             let t = (k % 100) as f64 * 0.001;
             // A disturbed DCM that changes every call.
-            let dcm = start * (gait.omega * t).exp() + Vector2::new(0.02 * (k as f64 * 0.01).sin(), 0.01);
+            let dcm =
+                start * (gait.omega * t).exp() + Vector2::new(0.02 * (k as f64 * 0.01).sin(), 0.01);
             let input = StepperInput {
                 t,
                 dcm,
@@ -45,13 +46,23 @@ fn main() {
         }
         times.sort_by(f64::total_cmp);
         let name = if gait.has_flight() { "run" } else { "walk" };
-        println!("| stepper QP solve (µs) | {name} | {:.1} | {:.1} |", percentile(&times, 0.5), percentile(&times, 0.99));
+        println!(
+            "| stepper QP solve (µs) | {name} | {:.1} | {:.1} |",
+            percentile(&times, 0.5),
+            percentile(&times, 0.99)
+        );
     }
     let desc = Arc::new(RobotDescription::load(Path::new("robots/bolt")).expect("bolt"));
     for gait in [BipedGait::Walk, BipedGait::Run] {
-        let sched = vec![GaitCommand { t: 0.0, gait, vx: 0.3, vy: 0.0 }];
+        let sched = vec![GaitCommand {
+            t: 0.0,
+            gait,
+            vx: 0.3,
+            vy: 0.0,
+        }];
         let t0 = Instant::now();
-        let out = run_expert_episode(&desc, &BipedExpertOptions::default(), sched, 10.0).expect("episode");
+        let out = run_expert_episode(&desc, &BipedExpertOptions::default(), sched, 10.0)
+            .expect("episode");
         let wall = t0.elapsed().as_secs_f64();
         println!(
             "| episode real-time factor (10 s, vx 0.3, survived {:.1} s) | {} | {:.1} | - |",

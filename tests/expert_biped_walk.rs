@@ -3,7 +3,9 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use gaitlab::expert::biped::{run_expert_episode, BipedDcmExpert, BipedExpertOptions, BipedGait, GaitCommand};
+use gaitlab::expert::biped::{
+    run_expert_episode, BipedDcmExpert, BipedExpertOptions, BipedGait, GaitCommand,
+};
 use gaitlab::robot::RobotDescription;
 use gaitlab::sim::{Controller, SimOptions, Simulator, TerminationLimits};
 
@@ -14,19 +16,47 @@ fn bolt() -> Arc<RobotDescription> {
 #[test]
 fn walking_at_0_3_survives_and_moves_forward() {
     let desc = bolt();
-    let sched = vec![GaitCommand { t: 0.0, gait: BipedGait::Walk, vx: 0.3, vy: 0.0 }];
+    let sched = vec![GaitCommand {
+        t: 0.0,
+        gait: BipedGait::Walk,
+        vx: 0.3,
+        vy: 0.0,
+    }];
     let out = run_expert_episode(&desc, &BipedExpertOptions::default(), sched, 3.0).unwrap();
-    assert!(out.survived(), "fell at {} s: {:?} {:?}", out.survived_s, out.termination, out.message);
-    assert!((out.mean_velocity[0] - 0.3).abs() < 0.15, "mean vx {}", out.mean_velocity[0]);
-    assert!(out.base_height[1] > 0.25, "final base height {}", out.base_height[1]);
+    assert!(
+        out.survived(),
+        "fell at {} s: {:?} {:?}",
+        out.survived_s,
+        out.termination,
+        out.message
+    );
+    assert!(
+        (out.mean_velocity[0] - 0.3).abs() < 0.15,
+        "mean vx {}",
+        out.mean_velocity[0]
+    );
+    assert!(
+        out.base_height[1] > 0.25,
+        "final base height {}",
+        out.base_height[1]
+    );
 }
 
 /// Steps the expert by hand, checking the published plan and counting flight ticks.
 fn drive(gait: BipedGait, vx: f64, seconds: f64) -> (f64, usize, usize) {
     let desc = bolt();
     let mut sim = Simulator::new(desc.clone(), SimOptions::default()).unwrap();
-    sim.set_state(&desc.nominal_q(), &nalgebra::DVector::zeros(desc.model.nv())).unwrap();
-    let sched = vec![GaitCommand { t: 0.0, gait, vx, vy: 0.0 }];
+    sim.set_state(
+        &desc.nominal_q(),
+        &nalgebra::DVector::zeros(desc.model.nv()),
+    )
+    .unwrap();
+    let sched = vec![GaitCommand {
+        t: 0.0,
+        gait,
+        vx,
+        vy: 0.0,
+    }];
     let mut ex = BipedDcmExpert::new(&desc, BipedExpertOptions::default(), sched).unwrap();
     ex.reset(sim.state());
     let limits = TerminationLimits::from_description(&desc);
@@ -40,8 +70,12 @@ fn drive(gait: BipedGait, vx: f64, seconds: f64) -> (f64, usize, usize) {
         assert_eq!(sw.len(), 2);
         for foot in sw {
             assert_eq!(foot.len(), 2, "two switches per foot");
-            assert!(foot.iter().all(|f| f.time_to_switch >= 0.0 && f.time_to_switch < 1.0));
-            assert!(foot.windows(2).all(|w| w[0].time_to_switch <= w[1].time_to_switch));
+            assert!(foot
+                .iter()
+                .all(|f| f.time_to_switch >= 0.0 && f.time_to_switch < 1.0));
+            assert!(foot
+                .windows(2)
+                .all(|w| w[0].time_to_switch <= w[1].time_to_switch));
             // Touchdown targets lie below the base, lift-offs carry zeros.
             for f in foot {
                 if f.in_contact_after {

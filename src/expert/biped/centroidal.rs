@@ -6,8 +6,10 @@ use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
 use crate::robot::GRAVITY;
 
-/// Gains of the centroidal controller (UPSTREAM.md: μ 1, kc [0,0,200], dc [0,0,20],
-/// kb [30,5,0], db [40,20,0]).
+/// Gains of the centroidal controller. UPSTREAM.md lists μ 1, kc [0,0,200], dc [0,0,20],
+/// kb [30,5,0], db [40,20,0]; kc/dc/μ are kept, but the attitude gains act here on our trunk
+/// inertia (0.006/0.019 kg·m²) at 1 kHz, where db = 40 is unstable, so kb [20,20,0] and
+/// near-critical db [0.8,1.2,0] are used.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CentroidalGains {
     /// COM position stiffness per world axis, 1/s² (times mass).
@@ -101,9 +103,15 @@ impl CentroidalController {
     /// The foot force (ground on robot, world) at `foot − com = r` that best realises
     /// (force, moment): weighted least squares over [f; r × f], then clipped to the friction
     /// cone with a non-negative normal force.
-    pub fn distribute(&self, force: Vector3<f64>, moment: Vector3<f64>, r: Vector3<f64>) -> Vector3<f64> {
+    pub fn distribute(
+        &self,
+        force: Vector3<f64>,
+        moment: Vector3<f64>,
+        r: Vector3<f64>,
+    ) -> Vector3<f64> {
         let g = &self.gains;
-        let wf = Matrix3::from_diagonal(&Vector3::new(g.horizontal_weight, g.horizontal_weight, 1.0));
+        let wf =
+            Matrix3::from_diagonal(&Vector3::new(g.horizontal_weight, g.horizontal_weight, 1.0));
         let rx = r.cross_matrix();
         let h = wf + g.moment_weight * rx.transpose() * rx;
         let rhs = wf * force + g.moment_weight * rx.transpose() * moment;
@@ -145,6 +153,9 @@ mod tests {
         assert!(foot.xy().norm() < 1e-9);
         // A foot off to the side: the force leans towards the COM, inside the cone.
         let side = c.distribute(f, m, Vector3::new(0.0, 0.1, -0.3));
-        assert!(side.y < 0.0 && side.xy().norm() <= side.z + 1e-12, "{side:?}");
+        assert!(
+            side.y < 0.0 && side.xy().norm() <= side.z + 1e-12,
+            "{side:?}"
+        );
     }
 }

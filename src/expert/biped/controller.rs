@@ -20,7 +20,7 @@ use super::swing::SwingTrajectory;
 use crate::goal::FootSwitch;
 use crate::robot::{
     center_of_mass_velocity, com_from_placements, frame_jacobian_into, gravity_torques, FrameId,
-    RobotDescription, RobotModel, RobotData,
+    RobotData, RobotDescription, RobotModel,
 };
 use crate::sim::{Controller, RobotState};
 
@@ -142,9 +142,15 @@ impl BipedDcmExpert {
         options: BipedExpertOptions,
         schedule: Vec<GaitCommand>,
     ) -> Result<Self, BipedError> {
-        let robot_err = |what: String| BipedError::Robot { robot: desc.name.clone(), what };
+        let robot_err = |what: String| BipedError::Robot {
+            robot: desc.name.clone(),
+            what,
+        };
         if desc.foot_frames.len() != 2 {
-            return Err(robot_err(format!("expected 2 feet, got {}", desc.foot_frames.len())));
+            return Err(robot_err(format!(
+                "expected 2 feet, got {}",
+                desc.foot_frames.len()
+            )));
         }
         let model = desc.model.clone();
         let joint_offset = model.joint_v_offset();
@@ -159,19 +165,38 @@ impl BipedDcmExpert {
                 .map(|(i, _)| i)
                 .collect();
             if idx.len() != 3 {
-                return Err(robot_err(format!("foot `{name}`: expected 3 joints named {prefix}_*, got {}", idx.len())));
+                return Err(robot_err(format!(
+                    "foot `{name}`: expected 3 joints named {prefix}_*, got {}",
+                    idx.len()
+                )));
             }
-            leg_joints[f] = [idx[0] + joint_offset, idx[1] + joint_offset, idx[2] + joint_offset];
+            leg_joints[f] = [
+                idx[0] + joint_offset,
+                idx[1] + joint_offset,
+                idx[2] + joint_offset,
+            ];
         }
         let mut schedule = schedule;
         schedule.sort_by(|a, b| a.t.total_cmp(&b.t));
-        let first = schedule.first().copied().unwrap_or(GaitCommand { t: 0.0, gait: BipedGait::Walk, vx: 0.0, vy: 0.0 });
+        let first = schedule.first().copied().unwrap_or(GaitCommand {
+            t: 0.0,
+            gait: BipedGait::Walk,
+            vx: 0.0,
+            vy: 0.0,
+        });
         let stepper = DcmStepper::new(options.weights)?;
         let centroidal = CentroidalController::new(options.centroidal, model.total_mass());
-        let torque_limits = desc.torque_limits.iter().map(|l| l.min(options.torque_limit)).collect();
+        let torque_limits = desc
+            .torque_limits
+            .iter()
+            .map(|l| l.min(options.torque_limit))
+            .collect();
         let nv = model.nv();
         let data = model.new_data();
-        let swing = Swing { trajectory: SwingTrajectory::start(Vector3::zeros(), 0.05), start_t: 0.0 };
+        let swing = Swing {
+            trajectory: SwingTrajectory::start(Vector3::zeros(), 0.05),
+            start_t: 0.0,
+        };
         Ok(Self {
             options,
             feet: [desc.foot_frames[0], desc.foot_frames[1]],
@@ -283,11 +308,13 @@ impl BipedDcmExpert {
         }
         if span > 0.05 {
             let yaw = state.base_rpy().z;
-            let avg = nalgebra::Rotation2::new(-yaw) * ((self.com - self.step_start_com).xy() / span);
+            let avg =
+                nalgebra::Rotation2::new(-yaw) * ((self.com - self.step_start_com).xy() / span);
             let lim = self.options.velocity_bias_limit;
             for i in 0..2 {
                 let e = self.ramped[i] - avg[i];
-                self.velocity_bias[i] = (self.velocity_bias[i] + self.options.velocity_integral * e).clamp(-lim, lim);
+                self.velocity_bias[i] =
+                    (self.velocity_bias[i] + self.options.velocity_integral * e).clamp(-lim, lim);
             }
         }
         self.step_start_com = self.com;
@@ -348,7 +375,11 @@ impl BipedDcmExpert {
         let z = self.foot_radius;
         while self.switches.iter().any(|s| s.len() < horizon) {
             if liftoff >= 0.0 && self.switches[stance].len() < horizon {
-                self.switches[stance].push(FootSwitch { in_contact_after: false, target_base: [0.0; 3], time_to_switch: liftoff });
+                self.switches[stance].push(FootSwitch {
+                    in_contact_after: false,
+                    target_base: [0.0; 3],
+                    time_to_switch: liftoff,
+                });
             }
             let other = 1 - stance;
             if self.switches[other].len() < horizon {
@@ -359,7 +390,8 @@ impl BipedDcmExpert {
                 });
             }
             // The following step is taken as nominal.
-            let (step, _) = nominal_offset(&p, other == 0, self.ramped, p.tau_nominal(), flight_nom);
+            let (step, _) =
+                nominal_offset(&p, other == 0, self.ramped, p.tau_nominal(), flight_nom);
             target += heading * step;
             liftoff = landing.max(0.0) + p.stance;
             landing = liftoff + flight_nom;
@@ -405,7 +437,10 @@ impl BipedDcmExpert {
                 com_velocity: com_vel.xy(),
                 yaw,
                 stance_is_left: self.stance == 0,
-                command: [self.ramped[0] + self.velocity_bias[0], self.ramped[1] + self.velocity_bias[1]],
+                command: [
+                    self.ramped[0] + self.velocity_bias[0],
+                    self.ramped[1] + self.velocity_bias[1],
+                ],
                 gait: p,
             };
             let sol = self.stepper.solve(&input)?;
@@ -426,13 +461,18 @@ impl BipedDcmExpert {
         } else if let (Some(f0), Some(plan)) = (self.flight_start, self.plan) {
             let other = 1 - self.stance;
             let elapsed = t - f0;
-            if elapsed + 0.5 * dt >= plan.flight || (state.contact[other] && elapsed > 0.5 * plan.flight) {
+            if elapsed + 0.5 * dt >= plan.flight
+                || (state.contact[other] && elapsed > 0.5 * plan.flight)
+            {
                 self.switch_stance(state, t);
                 return self.step(state, tau);
             }
         }
         p = self.params();
-        let plan = self.plan.ok_or_else(|| BipedError::Solve { t, status: "no plan".into() })?;
+        let plan = self.plan.ok_or_else(|| BipedError::Solve {
+            t,
+            status: "no plan".into(),
+        })?;
 
         for x in tau.iter_mut() {
             *x = 0.0;
@@ -454,10 +494,15 @@ impl BipedDcmExpert {
                     // Compress and extend so that take-off reaches the vertical speed of the
                     // planned flight: z = z0 − δ sin(πs), δπ/T = g t_f / 2.
                     let period = plan.duration.max(0.02);
-                    let delta = crate::robot::GRAVITY * plan.flight * period / (2.0 * std::f64::consts::PI);
+                    let delta =
+                        crate::robot::GRAVITY * plan.flight * period / (2.0 * std::f64::consts::PI);
                     let w = std::f64::consts::PI / period;
                     let s = (w * t_step).min(std::f64::consts::PI);
-                    (p.com_height - delta * s.sin(), -delta * w * s.cos(), delta * w * w * s.sin())
+                    (
+                        p.com_height - delta * s.sin(),
+                        -delta * w * s.cos(),
+                        delta * w * w * s.sin(),
+                    )
                 } else {
                     (p.com_height, 0.0, 0.0)
                 };
@@ -467,7 +512,9 @@ impl BipedDcmExpert {
                     com_acceleration: Vector3::new(0.0, 0.0, az_d),
                     orientation: upright,
                 };
-                let (mut f, m) = self.centroidal.desired_wrench(&target, com, com_vel, rot, omega_world);
+                let (mut f, m) =
+                    self.centroidal
+                        .desired_wrench(&target, com, com_vel, rot, omega_world);
                 // The stepper assumes the LIPM: the stance force points from the foot to the COM.
                 let lever = com - foot_pos;
                 if lever.z > 0.05 {
@@ -482,19 +529,25 @@ impl BipedDcmExpert {
                 } else {
                     // Airborne former stance foot: tuck under its hip until it gets a step.
                     let side = if foot == 0 { 1.0 } else { -1.0 };
-                    let hip = base.xy() + nalgebra::Rotation2::new(yaw) * Vector2::new(0.0, side * 0.5 * p.lateral_offset);
+                    let hip = base.xy()
+                        + nalgebra::Rotation2::new(yaw)
+                            * Vector2::new(0.0, side * 0.5 * p.lateral_offset);
                     let end = landing_t + p.stance + p.flight;
                     (Vector3::new(hip.x, hip.y, ground), end)
                 };
                 let sw = &mut self.swings[foot];
                 let elapsed = t - sw.start_t;
                 sw.trajectory.apex = p.swing_apex;
-                sw.trajectory.advance(dt, target, elapsed, (end_t - sw.start_t).max(elapsed + dt));
+                sw.trajectory
+                    .advance(dt, target, elapsed, (end_t - sw.start_t).max(elapsed + dt));
                 let desired_rel = sw.trajectory.position - base;
                 let desired_vel = sw.trajectory.velocity - base_vel;
                 let rel = foot_pos - base;
                 let rel_vel = self.leg_velocity(foot, v);
-                let force = self.options.swing.force(desired_rel - rel, desired_vel - rel_vel);
+                let force = self
+                    .options
+                    .swing
+                    .force(desired_rel - rel, desired_vel - rel_vel);
                 self.leg_torques(foot, force, tau);
                 let off = self.model.joint_v_offset();
                 for &c in &self.leg_joints[foot] {
@@ -531,7 +584,10 @@ impl Controller for BipedDcmExpert {
         self.step_start_com = self.com;
         let apex = self.params().swing_apex;
         for f in 0..2 {
-            self.swings[f] = Swing { trajectory: SwingTrajectory::start(state.foot_pos[f], apex), start_t: state.t };
+            self.swings[f] = Swing {
+                trajectory: SwingTrajectory::start(state.foot_pos[f], apex),
+                start_t: state.t,
+            };
         }
     }
 

@@ -49,7 +49,13 @@ pub struct StepperWeights {
 
 impl Default for StepperWeights {
     fn default() -> Self {
-        Self { step: [1.0, 1.0], tau: 5.0, offset: [1000.0, 1000.0], flight: 5.0, slack: 1e7 }
+        Self {
+            step: [1.0, 1.0],
+            tau: 5.0,
+            offset: [1000.0, 1000.0],
+            flight: 5.0,
+            slack: 1e7,
+        }
     }
 }
 
@@ -128,7 +134,9 @@ pub struct DcmStepper {
 
 impl std::fmt::Debug for DcmStepper {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("DcmStepper").field("weights", &self.weights).finish_non_exhaustive()
+        f.debug_struct("DcmStepper")
+            .field("weights", &self.weights)
+            .finish_non_exhaustive()
     }
 }
 
@@ -136,16 +144,23 @@ impl std::fmt::Debug for DcmStepper {
 /// `IDX_*` positions above.
 fn structure() -> Vec<Vec<(usize, f64)>> {
     vec![
-        vec![(0, 1.0), (2, 1.0), (3, -1.0)],                                   // u_x
-        vec![(1, 1.0), (4, 1.0), (5, -1.0)],                                   // u_y
-        vec![(0, -0.1), (1, -0.1), (6, 1.0), (7, -1.0), (8, -0.1), (9, 0.1)], // τ
-        vec![(0, 1.0)],                                                        // b_x
-        vec![(1, 1.0)],                                                        // b_y
-        vec![(0, -0.1), (1, -0.1), (8, 1.0), (9, -1.0)],                       // t_f
-        vec![(2, -1.0), (10, -1.0)],                                           // s_1
-        vec![(3, -1.0), (11, -1.0)],                                           // s_2
-        vec![(4, -1.0), (12, -1.0)],                                           // s_3
-        vec![(5, -1.0), (13, -1.0)],                                           // s_4
+        vec![(0, 1.0), (2, 1.0), (3, -1.0)], // u_x
+        vec![(1, 1.0), (4, 1.0), (5, -1.0)], // u_y
+        vec![
+            (0, -0.1),
+            (1, -0.1),
+            (6, 1.0),
+            (7, -1.0),
+            (8, -0.1),
+            (9, 0.1),
+        ], // τ
+        vec![(0, 1.0)],                      // b_x
+        vec![(1, 1.0)],                      // b_y
+        vec![(0, -0.1), (1, -0.1), (8, 1.0), (9, -1.0)], // t_f
+        vec![(2, -1.0), (10, -1.0)],         // s_1
+        vec![(3, -1.0), (11, -1.0)],         // s_2
+        vec![(4, -1.0), (12, -1.0)],         // s_3
+        vec![(5, -1.0), (13, -1.0)],         // s_4
     ]
 }
 
@@ -178,23 +193,46 @@ impl DcmStepper {
         }
         let a = CscMatrix::new(N_EQ + N_INEQ, N_VAR, colptr, rowval, nzval.clone());
         let w = Self::weight_vector(&weights);
-        let p = CscMatrix::new(N_VAR, N_VAR, (0..=N_VAR).collect(), (0..N_VAR).collect(), w.to_vec());
+        let p = CscMatrix::new(
+            N_VAR,
+            N_VAR,
+            (0..=N_VAR).collect(),
+            (0..N_VAR).collect(),
+            w.to_vec(),
+        );
         let q = vec![0.0; N_VAR];
         let mut b = vec![0.0; N_EQ + N_INEQ];
         b[2..10].copy_from_slice(&[0.3, 0.1, 0.3, 0.1, 4.0, -1.5, 0.3, 0.0]);
-        let cones = [SupportedConeT::ZeroConeT(N_EQ), SupportedConeT::NonnegativeConeT(N_INEQ)];
+        let cones = [
+            SupportedConeT::ZeroConeT(N_EQ),
+            SupportedConeT::NonnegativeConeT(N_INEQ),
+        ];
         let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings()?)
             .map_err(|e| BipedError::Setup(format!("{e:?}")))?;
         if !solver.is_data_update_allowed() {
             return Err(BipedError::Setup("clarabel refuses data updates".into()));
         }
-        Ok(Self { weights, solver, a_values: nzval, q, b })
+        Ok(Self {
+            weights,
+            solver,
+            a_values: nzval,
+            q,
+            b,
+        })
     }
 
     fn weight_vector(w: &StepperWeights) -> [f64; N_VAR] {
         [
-            w.step[0], w.step[1], w.tau, w.offset[0], w.offset[1], w.flight, w.slack, w.slack,
-            w.slack, w.slack,
+            w.step[0],
+            w.step[1],
+            w.tau,
+            w.offset[0],
+            w.offset[1],
+            w.flight,
+            w.slack,
+            w.slack,
+            w.slack,
+            w.slack,
         ]
     }
 
@@ -214,19 +252,28 @@ impl DcmStepper {
 
         let tau_nom = g.tau_nominal();
         let flight_nom = if g.has_flight() { g.flight } else { 0.0 };
-        let (step_nom, offset_nom) = nominal_offset(g, input.stance_is_left, input.command, tau_nom, flight_nom);
+        let (step_nom, offset_nom) =
+            nominal_offset(g, input.stance_is_left, input.command, tau_nom, flight_nom);
 
         // Equality: u + b − τ e^{−ωt}(ξ − u0) − t_f ẋ = 0 (u0 is the local origin).
         let decay = (-w * input.t).exp();
         self.a_values[IDX_TAU_X] = -decay * dcm.x;
         self.a_values[IDX_TAU_Y] = -decay * dcm.y;
-        let (vx, vy) = if g.has_flight() { (vel.x, vel.y) } else { (0.0, 0.0) };
+        let (vx, vy) = if g.has_flight() {
+            (vel.x, vel.y)
+        } else {
+            (0.0, 0.0)
+        };
         self.a_values[IDX_TF_X] = -vx;
         self.a_values[IDX_TF_Y] = -vy;
 
         // Length and width bounds about the nominal step; width mirrored with the stance side.
         let (out, inw) = (g.width_bounds[0], g.width_bounds[1]);
-        let (w_lo, w_hi) = if input.stance_is_left { (-out, inw) } else { (-inw, out) };
+        let (w_lo, w_hi) = if input.stance_is_left {
+            (-out, inw)
+        } else {
+            (-inw, out)
+        };
         self.b[2] = step_nom.x + g.length_bounds[1];
         self.b[3] = -(step_nom.x + g.length_bounds[0]);
         self.b[4] = step_nom.y + w_hi;
@@ -245,8 +292,12 @@ impl DcmStepper {
             let tau_bar = tau_nom.clamp(tau_min, tau_max);
             let r = (tau_bar - 1.0) / (tau_bar + 1.0);
             let dr = 2.0 / (tau_bar + 1.0).powi(2);
-            let k = |z: f64| 2.0 * w * (z - crate::robot::GRAVITY / (w * w)) / crate::robot::GRAVITY;
-            let (k_lo, k_hi) = (k(g.flight_height_bounds[0]).max(0.0), k(g.flight_height_bounds[1]));
+            let k =
+                |z: f64| 2.0 * w * (z - crate::robot::GRAVITY / (w * w)) / crate::robot::GRAVITY;
+            let (k_lo, k_hi) = (
+                k(g.flight_height_bounds[0]).max(0.0),
+                k(g.flight_height_bounds[1]),
+            );
             self.a_values[IDX_TAU_FLIGHT_HI] = -k_hi * dr;
             self.a_values[IDX_TAU_FLIGHT_LO] = k_lo * dr;
             self.b[8] = k_hi * (r - dr * tau_bar);
@@ -259,9 +310,20 @@ impl DcmStepper {
         }
 
         let wv = Self::weight_vector(&self.weights);
-        let nominal = [step_nom.x, step_nom.y, tau_nom, offset_nom.x, offset_nom.y, flight_nom];
+        let nominal = [
+            step_nom.x,
+            step_nom.y,
+            tau_nom,
+            offset_nom.x,
+            offset_nom.y,
+            flight_nom,
+        ];
         for i in 0..N_VAR {
-            self.q[i] = if i < nominal.len() { -wv[i] * nominal[i] } else { 0.0 };
+            self.q[i] = if i < nominal.len() {
+                -wv[i] * nominal[i]
+            } else {
+                0.0
+            };
         }
 
         let upd = |e: clarabel::solver::DataUpdateError| BipedError::Setup(format!("{e:?}"));
@@ -271,7 +333,10 @@ impl DcmStepper {
         self.solver.solve();
         let status = self.solver.solution.status;
         if !matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
-            return Err(BipedError::Solve { t: input.t, status: format!("{status:?}") });
+            return Err(BipedError::Solve {
+                t: input.t,
+                status: format!("{status:?}"),
+            });
         }
         let x = &self.solver.solution.x;
         let tau = x[2].clamp(tau_min, tau_max);

@@ -115,7 +115,8 @@ impl GaitParams {
     /// Ballistic flight time after a stance of τ = e^{ωT} with reference height z0 (upstream):
     /// t_f = 2ω(τ − 1) / (g(τ + 1)) · (z0 − g/ω²).
     pub fn nominal_flight(&self, tau: f64, z0: f64) -> f64 {
-        2.0 * self.omega * (tau - 1.0) / (GRAVITY * (tau + 1.0)) * (z0 - GRAVITY / self.omega.powi(2))
+        2.0 * self.omega * (tau - 1.0) / (GRAVITY * (tau + 1.0))
+            * (z0 - GRAVITY / self.omega.powi(2))
     }
 
     /// Nominal period of one step (stance plus flight), s.

@@ -10,7 +10,9 @@ use super::controller::{BipedDcmExpert, BipedExpertOptions, GaitCommand};
 use super::error::BipedError;
 use super::gait::BipedGait;
 use crate::robot::RobotDescription;
-use crate::sim::{run_episode, EpisodeOptions, EpisodeOutcome, SimOptions, Simulator, TerminationLimits};
+use crate::sim::{
+    run_episode, EpisodeOptions, EpisodeOutcome, SimOptions, Simulator, TerminationLimits,
+};
 
 /// One grid cell's result.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -36,7 +38,9 @@ pub fn grid_commands(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     if n <= 1 {
         return vec![lo];
     }
-    (0..n).map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64).collect()
+    (0..n)
+        .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+        .collect()
 }
 
 /// Runs the expert from the nominal pose through a command schedule for `seconds`.
@@ -67,12 +71,19 @@ pub fn run_grid(
     commands: &[f64],
     seconds: f64,
 ) -> Result<Vec<GridRow>, BipedError> {
-    let cells: Vec<(BipedGait, f64)> =
-        gaits.iter().flat_map(|&g| commands.iter().map(move |&v| (g, v))).collect();
+    let cells: Vec<(BipedGait, f64)> = gaits
+        .iter()
+        .flat_map(|&g| commands.iter().map(move |&v| (g, v)))
+        .collect();
     cells
         .par_iter()
         .map(|&(gait, vx)| {
-            let schedule = vec![GaitCommand { t: 0.0, gait, vx, vy: 0.0 }];
+            let schedule = vec![GaitCommand {
+                t: 0.0,
+                gait,
+                vx,
+                vy: 0.0,
+            }];
             let out = run_expert_episode(desc, options, schedule, seconds)?;
             Ok(GridRow {
                 gait,

@@ -14,11 +14,18 @@ pub struct ImpedanceGains {
 impl ImpedanceGains {
     /// The walking swing gains.
     pub fn swing() -> Self {
-        Self { kp: [150.0, 150.0, 200.0], kd: [3.0, 3.0, 3.0] }
+        Self {
+            kp: [150.0, 150.0, 200.0],
+            kd: [3.0, 3.0, 3.0],
+        }
     }
 
     /// The force on the foot for a position and velocity error.
-    pub fn force(&self, position_error: Vector3<f64>, velocity_error: Vector3<f64>) -> Vector3<f64> {
+    pub fn force(
+        &self,
+        position_error: Vector3<f64>,
+        velocity_error: Vector3<f64>,
+    ) -> Vector3<f64> {
         Vector3::new(
             self.kp[0] * position_error.x + self.kd[0] * velocity_error.x,
             self.kp[1] * position_error.y + self.kd[1] * velocity_error.y,

@@ -23,10 +23,10 @@ mod impedance;
 mod swing;
 
 pub use centroidal::{CentroidalController, CentroidalGains, CentroidalTarget};
-pub use impedance::ImpedanceGains;
 pub use controller::{BipedDcmExpert, BipedExpertOptions, GaitCommand};
 pub use dcm_stepper::{nominal_offset, DcmStepper, StepSolution, StepperInput, StepperWeights};
 pub use error::BipedError;
 pub use gait::{BipedGait, GaitParams};
 pub use grid::{grid_commands, run_expert_episode, run_grid, GridRow};
+pub use impedance::ImpedanceGains;
 pub use swing::SwingTrajectory;

@@ -42,11 +42,17 @@ impl SwingTrajectory {
         if s < 0.5 {
             let x = 2.0 * s;
             let (h, dh) = smoothstep(x);
-            (self.start_height + (top - self.start_height) * h, (top - self.start_height) * dh * 2.0 / duration)
+            (
+                self.start_height + (top - self.start_height) * h,
+                (top - self.start_height) * dh * 2.0 / duration,
+            )
         } else {
             let x = 2.0 * s - 1.0;
             let (h, dh) = smoothstep(x);
-            (top + (ground - top) * h, (ground - top) * dh * 2.0 / duration)
+            (
+                top + (ground - top) * h,
+                (ground - top) * dh * 2.0 / duration,
+            )
         }
     }
 
