@@ -8,8 +8,8 @@ use crate::robot::GRAVITY;
 
 /// Gains of the centroidal controller. UPSTREAM.md lists μ 1, kc [0,0,200], dc [0,0,20],
 /// kb [30,5,0], db [40,20,0]; kc/dc/μ are kept, but the attitude gains act here on our trunk
-/// inertia (0.006/0.019 kg·m²) at 1 kHz, where db = 40 is unstable, so kb [20,20,0] and
-/// near-critical db [0.8,1.2,0] are used.
+/// inertia (0.006/0.019 kg·m²) at 1 kHz, where db = 40 is unstable, so kb [40,20,0] and
+/// near-critical db [1.5,1.2,0] are used (kb roll 40: fewer lateral falls in the grid).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CentroidalGains {
     /// COM position stiffness per world axis, 1/s² (times mass).
@@ -33,8 +33,8 @@ impl Default for CentroidalGains {
         Self {
             kc: [0.0, 0.0, 200.0],
             dc: [0.0, 0.0, 20.0],
-            kb: [20.0, 20.0, 0.0],
-            db: [0.8, 1.2, 0.0],
+            kb: [40.0, 20.0, 0.0],
+            db: [1.5, 1.2, 0.0],
             mu: 1.0,
             horizontal_weight: 0.05,
             moment_weight: 100.0,
