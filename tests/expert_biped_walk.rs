@@ -115,3 +115,58 @@ fn running_in_place_survives_two_seconds_with_flight_phases() {
     eprintln!("running: {steps} steps, {flight} ms airborne");
     assert!(flight > 200, "only {flight} ms airborne in 2 s");
 }
+
+#[test]
+fn walk_run_walk_switches_take_effect_and_survive() {
+    let desc = bolt();
+    let sched = vec![
+        GaitCommand {
+            t: 0.0,
+            gait: BipedGait::Walk,
+            vx: 0.2,
+            vy: 0.0,
+        },
+        GaitCommand {
+            t: 1.0,
+            gait: BipedGait::Run,
+            vx: 0.0,
+            vy: 0.0,
+        },
+        GaitCommand {
+            t: 2.0,
+            gait: BipedGait::Walk,
+            vx: 0.2,
+            vy: 0.0,
+        },
+    ];
+    let mut sim = Simulator::new(desc.clone(), SimOptions::default()).unwrap();
+    sim.set_state(
+        &desc.nominal_q(),
+        &nalgebra::DVector::zeros(desc.model.nv()),
+    )
+    .unwrap();
+    let mut ex = BipedDcmExpert::new(&desc, BipedExpertOptions::default(), sched).unwrap();
+    ex.reset(sim.state());
+    let limits = TerminationLimits::from_description(&desc);
+    let mut cmd = vec![0.0; 6];
+    let mut seen_run = false;
+    for _ in 0..3000 {
+        let s = sim.state().clone();
+        ex.act(&s, &mut cmd).unwrap();
+        if s.t > 1.0 && s.t < 2.0 && ex.gait() == BipedGait::Run {
+            seen_run = true;
+        }
+        if s.t < 1.0 {
+            assert_eq!(ex.gait(), BipedGait::Walk);
+        }
+        sim.step(&cmd).unwrap();
+        assert!(
+            limits.check(sim.state()).is_none(),
+            "fell at {} in {:?}",
+            sim.state().t,
+            ex.gait()
+        );
+    }
+    assert!(seen_run, "the run segment never started");
+    assert_eq!(ex.gait(), BipedGait::Walk, "back to walking after 2 s");
+}
