@@ -1,5 +1,6 @@
 //! Model-predictive experts: quadruped convex MPC and biped DCM stepper.
 
+pub mod biped;
 mod build;
 mod interface;
 pub mod quadruped;
