@@ -66,8 +66,7 @@ fn run(cfg: SrbMpcConfig, replan_dt: f64, n_replans: usize, gait: Gait) -> Stats
             for i in 0..4 {
                 feet[k * 4 + i] = tds[i]
                     .iter()
-                    .filter(|td| td.time <= tk)
-                    .last()
+                    .rfind(|td| td.time <= tk)
                     .map(|td| td.pos)
                     .unwrap_or(stance_pos[i]);
             }

@@ -48,13 +48,12 @@ fn solve(
     let mut feet = Vec::new();
     for k in 0..cfg.horizon {
         let tk = t + (k as f64 + 0.5) * cfg.dt;
-        for i in 0..4 {
-            let p = tds[i]
+        for (td, hip) in tds.iter().zip(&fh.hip_offsets).take(4) {
+            let p = td
                 .iter()
-                .filter(|td| td.time <= tk)
-                .last()
+                .rfind(|td| td.time <= tk)
                 .map(|td| td.pos)
-                .unwrap_or(rot(fh.hip_offsets[i]));
+                .unwrap_or(rot(*hip));
             feet.push(p);
         }
     }

@@ -111,7 +111,7 @@ fn stand_switches() {
     assert_switches_match_sampling(&s, 0.0, 1.4913);
     let old = s.active(0.5).clone();
     let ts2 = s.request_switch(0.5, Gait::stand(4)).unwrap();
-    assert!(ts2 >= 0.5 && ts2 < 0.5 + 0.25);
+    assert!((0.5..0.75).contains(&ts2));
     assert_continuous_at_switch(&old, &s, ts2);
     assert!((0..4).all(|f| s.in_stance(f, ts2 + 1e-6) && s.in_stance(f, ts2 + 3.0)));
     assert!(next_switches(&s, 0, ts2, 3).is_empty());

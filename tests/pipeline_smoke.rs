@@ -266,8 +266,8 @@ fn online_state_features_equal_the_dataset_columns_the_policy_trains_on() {
             s.q[j] = q[j][r];
             s.dq[j] = dq[j][r];
         }
-        for f in 0..4 {
-            s.feet_b[f] = [fb[f][0][r], fb[f][1][r], fb[f][2][r]];
+        for (dst, src) in s.feet_b.iter_mut().zip(&fb) {
+            *dst = [src[0][r], src[1][r], src[2][r]];
         }
         write_state_features(&s, &mut out);
         assert_eq!(&out[..], &x[r * d..(r + 1) * d], "row {r}");

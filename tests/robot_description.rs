@@ -40,6 +40,8 @@ fn go2_description_loads_and_its_nominal_pose_puts_the_feet_on_the_ground() {
 fn bolt_description_loads_with_the_upstream_standing_state() {
     let desc = RobotDescription::load(&robot_dir("bolt")).unwrap();
     assert_eq!(desc.feet, ["FL_FOOT", "FR_FOOT"]);
+    // robot.toml's SRDF values, written as rounded decimals (not π/4, π/2).
+    #[allow(clippy::approx_constant)]
     let expected = [
         0.0,
         0.0,

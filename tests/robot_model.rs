@@ -114,9 +114,11 @@ fn go2_and_bolt_structure_matches_the_reference_facts() {
     assert_eq!(calf_joint.axis, Vector3::y());
     assert_eq!(go2.links()[calf_body].parent, go2.body_index("FL_thigh"));
     let limits = go2.joint_limits();
+    #[allow(clippy::approx_constant)] // the URDF's own rounded limit, not π/6
+    let rear_thigh = (-0.5236, 4.5379);
     assert_eq!(
         (limits[7].lower, limits[7].upper),
-        (-0.5236, 4.5379),
+        rear_thigh,
         "rear thigh limits"
     );
 

@@ -42,8 +42,8 @@ fn bolt_fixed_base_tracks_a_joint_trajectory() {
     let mut buf = vec![0.0; 6];
     for s in out.trace.iter().filter(|s| s.t > 0.5) {
         target_copy(s.t, &mut buf);
-        for i in 0..6 {
-            worst = worst.max((s.q[i] - buf[i]).abs());
+        for (q, target) in s.q.iter().zip(&buf) {
+            worst = worst.max((q - target).abs());
         }
     }
     assert!(worst < 0.1, "worst tracking error {worst} rad");

@@ -373,8 +373,7 @@ impl QuadrupedMpcExpert {
             for i in 0..nf {
                 let p = self.touchdowns[i]
                     .iter()
-                    .filter(|td| td.time <= tk)
-                    .last()
+                    .rfind(|td| td.time <= tk)
                     .map(|td| td.pos)
                     .unwrap_or(state.foot_pos[i]);
                 self.knot_feet[k * nf + i] = p;

@@ -172,8 +172,7 @@ impl ContactPlan {
     pub fn stance_position(&self, foot: usize, t_abs: f64) -> Vector3<f64> {
         self.switches[foot]
             .iter()
-            .filter(|s| s.mode.is_stance() && s.time <= t_abs + 1e-9)
-            .last()
+            .rfind(|s| s.mode.is_stance() && s.time <= t_abs + 1e-9)
             .map(|s| s.target_world)
             .unwrap_or(self.foot_pos[foot])
     }

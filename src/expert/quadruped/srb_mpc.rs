@@ -129,6 +129,8 @@ impl SrbMpcConfig {
         }
     }
 
+    // `!(x > 0)` also rejects NaN, which `x <= 0` would let through.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     fn validate(&self) -> Result<(), MpcError> {
         let bad = |key, msg: &str| {
             Err(MpcError::Config {

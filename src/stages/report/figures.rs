@@ -300,7 +300,8 @@ impl Drawer<'_> {
         let eps: Vec<&Episode> = eps.iter().copied().filter(|e| e.gait == gait).collect();
         let policies = catalog.ordered(eps.iter().map(|e| e.policy.as_str()));
         let coord = |e: &Episode| if axis == "vx" { e.vx } else { e.vy };
-        let metrics: [(&str, &str, fn(&Episode) -> f64); 2] = [
+        type Metric<'a> = (&'a str, &'a str, fn(&Episode) -> f64);
+        let metrics: [Metric; 2] = [
             ("survival", "T_surv [s]", |e| e.t_surv),
             ("error", "scaled error ε", |e| e.scaled_error),
         ];

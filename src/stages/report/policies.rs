@@ -79,7 +79,7 @@ impl PolicyCatalog {
             blocks: Vec::new(),
         }];
         let labels: Vec<String> = goals.values().map(blocks_label).collect();
-        let mut used = vec![false; 10];
+        let mut used = [false; 10];
         used[EXPERT_COLOR] = true;
         let mut pending = Vec::new();
         for (i, (name, spec)) in goals.iter().enumerate() {
