@@ -479,7 +479,7 @@ fn synthetic_run_writes_tables_figures_and_report() {
         "# Experiment `synthetic`",
         "Synthetic tables for the report tests.",
         "| con | Con. | contact | 1 |",
-        "| vel_gait_con | Vel.+Gait+Con. | velocity + gait + contact | 1 |",
+        "| vel_gait_con | Vel.+Gait+Con. | velocity + gait + phase + contact | 1 |",
         "5 epochs",
         "| policy | gait | commands | episodes | seeds | survival [%] |",
         "| Vel.+Gait+Con. | trot | out | 36 | 2 | 0.0 [0.0, 0.0] | 3.00 [3.00, 3.00] | 3.00 |",

@@ -6,7 +6,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::config::schema::{EvalGrid, Pushes};
-use crate::sim::Push;
+use crate::sim::{random_pushes, Push};
 
 /// One evaluation episode of a grid.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -104,8 +104,7 @@ pub fn switch_schedule(
     out
 }
 
-/// Random pushes: in each second, with the configured probability, one push of the configured
-/// force in a random horizontal direction at a random instant of that second.
+/// The grid's random pushes on `link` (see [`random_pushes`]).
 pub fn push_schedule(
     p: &Pushes,
     link: &str,
@@ -113,25 +112,7 @@ pub fn push_schedule(
     t_end: f64,
     rng: &mut ChaCha8Rng,
 ) -> Vec<Push> {
-    if p.probability <= 0.0 || p.force_n <= 0.0 {
-        return Vec::new();
-    }
-    let mut out = Vec::new();
-    let mut t = t0;
-    while t < t_end {
-        if rng.gen::<f64>() < p.probability {
-            let start = t + rng.gen::<f64>();
-            let a = rng.gen::<f64>() * std::f64::consts::TAU;
-            out.push(Push {
-                link: link.to_string(),
-                start,
-                duration: p.duration_s,
-                force: [p.force_n * a.cos(), p.force_n * a.sin(), 0.0],
-            });
-        }
-        t += 1.0;
-    }
-    out
+    random_pushes(link, p.probability, p.force_n, p.duration_s, t0, t_end, rng)
 }
 
 #[cfg(test)]

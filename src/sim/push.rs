@@ -62,6 +62,39 @@ impl Push {
     }
 }
 
+/// Random pushes on `link` between `t0` and `t_end`: in each second, with `probability`, one
+/// push of `force_n` newtons in a random horizontal direction, at a random instant of that
+/// second, lasting `duration` seconds.
+pub fn random_pushes<R: rand::Rng + ?Sized>(
+    link: &str,
+    probability: f64,
+    force_n: f64,
+    duration: f64,
+    t0: f64,
+    t_end: f64,
+    rng: &mut R,
+) -> Vec<Push> {
+    if probability <= 0.0 || force_n <= 0.0 {
+        return Vec::new();
+    }
+    let mut out = Vec::new();
+    let mut t = t0;
+    while t < t_end {
+        if rng.gen::<f64>() < probability {
+            let start = t + rng.gen::<f64>();
+            let a = rng.gen::<f64>() * std::f64::consts::TAU;
+            out.push(Push {
+                link: link.to_string(),
+                start,
+                duration,
+                force: [force_n * a.cos(), force_n * a.sin(), 0.0],
+            });
+        }
+        t += 1.0;
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -28,6 +28,25 @@ pub struct VelocityCommand {
     pub yaw_rate: f64,
 }
 
+impl VelocityCommand {
+    /// One control tick of following `target` from `self` with acceleration limits (m/s², rad/s²):
+    /// the expert and the standalone contact planner both ramp their command this way.
+    pub fn ramp_towards(
+        &self,
+        target: &VelocityCommand,
+        accel: f64,
+        yaw_accel: f64,
+        dt: f64,
+    ) -> Self {
+        let step = |now: f64, to: f64, rate: f64| now + (to - now).clamp(-rate * dt, rate * dt);
+        Self {
+            vx: step(self.vx, target.vx, accel),
+            vy: step(self.vy, target.vy, accel),
+            yaw_rate: step(self.yaw_rate, target.yaw_rate, yaw_accel),
+        }
+    }
+}
+
 /// Measured horizontal base motion used by the heuristic.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BaseMotion {

@@ -93,18 +93,12 @@ impl ContactPlanner {
         // footholds a policy is conditioned on are the ones the expert would plan.
         let dt_tick = (t - self.t_last).max(0.0);
         self.t_last = t;
-        let step = |now: f64, target: f64, rate: f64| {
-            now + (target - now).clamp(-rate * dt_tick, rate * dt_tick)
-        };
-        self.cmd_now = VelocityCommand {
-            vx: step(self.cmd_now.vx, self.cmd.vx, self.cfg.accel_limit),
-            vy: step(self.cmd_now.vy, self.cmd.vy, self.cfg.accel_limit),
-            yaw_rate: step(
-                self.cmd_now.yaw_rate,
-                self.cmd.yaw_rate,
-                self.cfg.yaw_accel_limit,
-            ),
-        };
+        self.cmd_now = self.cmd_now.ramp_towards(
+            &self.cmd,
+            self.cfg.accel_limit,
+            self.cfg.yaw_accel_limit,
+            dt_tick,
+        );
         while self.pending.first().is_some_and(|(tr, _)| *tr <= t + 1e-9) {
             let (tr, g) = self.pending.remove(0);
             self.scheduler.request_switch(tr.max(t), g)?;

@@ -5,7 +5,6 @@
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
-use rand::Rng;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -193,8 +192,7 @@ fn run_one(
     })
 }
 
-/// Random pushes on the base: in each second, with the configured probability, one push of the
-/// configured force in a random horizontal direction at a random instant.
+/// The rollout's random pushes on the base.
 fn sample_pushes(
     rollout: &RolloutSection,
     desc: &RobotDescription,
@@ -203,29 +201,19 @@ fn sample_pushes(
     rng: &mut ChaCha8Rng,
 ) -> Vec<Push> {
     let p = &rollout.pushes;
-    if p.probability <= 0.0 || p.force_n <= 0.0 {
-        return Vec::new();
-    }
     let base = desc
         .model
         .links()
         .first()
         .map(|l| l.name.clone())
         .unwrap_or_default();
-    let mut out = Vec::new();
-    let mut t = t0;
-    while t < t_end {
-        if rng.gen::<f64>() < p.probability {
-            let start = t + rng.gen::<f64>();
-            let a = rng.gen::<f64>() * std::f64::consts::TAU;
-            out.push(Push {
-                link: base.clone(),
-                start,
-                duration: p.duration_s,
-                force: [p.force_n * a.cos(), p.force_n * a.sin(), 0.0],
-            });
-        }
-        t += 1.0;
-    }
-    out
+    crate::sim::random_pushes(
+        &base,
+        p.probability,
+        p.force_n,
+        p.duration_s,
+        t0,
+        t_end,
+        rng,
+    )
 }

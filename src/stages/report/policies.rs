@@ -25,10 +25,15 @@ pub struct PolicyStyle {
 }
 
 /// The paper's label of a goal representation: its blocks joined by `+`, in the listed order.
+/// The paper's Vel.+Gait carries the gait phase, so `phase` next to `velocity` and `gait` is
+/// not spelled out.
 pub fn blocks_label(spec: &GoalSpec) -> String {
+    let implicit_phase =
+        spec.blocks.contains(&GoalBlock::Velocity) && spec.blocks.contains(&GoalBlock::Gait);
     let parts: Vec<&str> = spec
         .blocks
         .iter()
+        .filter(|b| !(implicit_phase && **b == GoalBlock::Phase))
         .map(|b| match b {
             GoalBlock::Contact => "Con.",
             GoalBlock::Velocity => "Vel.",
@@ -43,10 +48,17 @@ pub fn blocks_label(spec: &GoalSpec) -> String {
     label
 }
 
-/// Whether `spec` has exactly the blocks of `want` (any order).
+/// Whether `spec` has exactly the blocks of `want` (any order), `phase` aside: the paper's
+/// velocity-conditioned representations carry the phase with them.
 pub fn has_blocks(spec: &[GoalBlock], want: &[GoalBlock]) -> bool {
-    let mut a = spec.to_vec();
-    let mut b = want.to_vec();
+    let strip = |v: &[GoalBlock]| -> Vec<GoalBlock> {
+        v.iter()
+            .copied()
+            .filter(|b| *b != GoalBlock::Phase || v.len() == 1)
+            .collect()
+    };
+    let mut a = strip(spec);
+    let mut b = strip(want);
     a.sort();
     a.dedup();
     b.sort();
