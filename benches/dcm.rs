@@ -1,13 +1,14 @@
 //! Bolt DCM expert speed: stepper QP solve time (median, p99) and the real-time factor of a
-//! walking episode (expert + simulator). `cargo bench --bench dcm` prints a markdown table.
+//! walking episode (expert + simulator). `cargo bench --bench dcm` prints a markdown table;
+//! `cargo bench --bench dcm -- grid` runs the 23-command walk/run grid (10 s each).
 
 use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
 
 use gaitlab::expert::biped::{
-    nominal_offset, run_expert_episode, BipedExpertOptions, BipedGait, DcmStepper, GaitCommand,
-    GaitParams, StepperInput, StepperWeights,
+    grid_commands, nominal_offset, run_expert_episode, run_grid, BipedExpertOptions, BipedGait,
+    DcmStepper, GaitCommand, GaitParams, StepperInput, StepperWeights,
 };
 use gaitlab::robot::RobotDescription;
 use nalgebra::Vector2;
@@ -16,7 +17,49 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * p).round() as usize]
 }
 
+/// The 23 commands over vx ∈ [−1.0, 1.2], walk and run, 10 s each: survival and velocity error.
+fn grid() {
+    let desc = Arc::new(RobotDescription::load(Path::new("robots/bolt")).unwrap());
+    let commands = grid_commands(-1.0, 1.2, 23);
+    let rows = run_grid(
+        &desc,
+        &BipedExpertOptions::default(),
+        &[BipedGait::Walk, BipedGait::Run],
+        &commands,
+        10.0,
+    )
+    .unwrap();
+    println!("| gait | vx | survived s | mean vx | |error| | end |");
+    println!("|---|---|---|---|---|---|");
+    for r in &rows {
+        println!(
+            "| {} | {:+.1} | {:.2} | {:+.3} | {:.3} | {} |",
+            r.gait.as_str(),
+            r.vx,
+            r.survived_s,
+            r.mean_vx,
+            r.velocity_error,
+            r.termination.as_deref().unwrap_or("-")
+        );
+    }
+    for gait in [BipedGait::Walk, BipedGait::Run] {
+        let g: Vec<_> = rows.iter().filter(|r| r.gait == gait).collect();
+        let rate = g.iter().filter(|r| r.survived).count() as f64 / g.len() as f64;
+        let err = g.iter().map(|r| r.velocity_error).sum::<f64>() / g.len() as f64;
+        println!(
+            "{}: survival {:.0} %, mean |velocity error| {:.3} m/s",
+            gait.as_str(),
+            100.0 * rate,
+            err
+        );
+    }
+}
+
 fn main() {
+    if std::env::args().any(|a| a == "grid") {
+        grid();
+        return;
+    }
     println!("| measurement | gait | median | p99 |");
     println!("|---|---|---|---|");
     for gait in [GaitParams::walking(), GaitParams::running()] {

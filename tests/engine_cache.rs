@@ -1,8 +1,9 @@
 //! The engine with test-only stages (collect -> train per goal x seed -> eval per policy x grid
 //! -> plot): invalidation through `plan`, crash safety, concurrent runs, commands.
 //!
-//! Some tests re-invoke this test binary as a child process (`child_entry`), which then acts as a
-//! second `gaitlab run` so it can be killed or run concurrently.
+//! Some tests re-invoke this test binary as a child process (`child_entry` with the experiment
+//! in its environment), which then acts as a second `gaitlab run` so it can be killed or run
+//! concurrently.
 
 use std::collections::BTreeMap;
 use std::fs::{self, OpenOptions};
@@ -496,27 +497,50 @@ fn stale_scratch_is_removed_at_start() {
     assert!(data.starts_with("collect\n"), "{data}");
 }
 
-/// The child half of the process tests: runs the experiment named by the environment.
-/// Ignored in normal runs; the process tests start it with `--ignored --exact child_entry`.
+/// The child half of the process tests, and a test on its own: runs an experiment to the end
+/// and writes the committed output digests. As a child (`GAITLAB_ENGINE_TEST_CHILD` set) it
+/// runs the parent's experiment in the parent's results folder; alone it runs the standard
+/// experiment in a fresh folder and checks that every stage committed once.
 #[test]
-#[ignore = "child-process entry point of the process tests"]
 fn child_entry() {
-    let Ok(file) = std::env::var(CHILD) else {
-        return;
+    let own = Env::new();
+    let (file, results, counter, digests_out) = match std::env::var(CHILD) {
+        Ok(file) => (
+            PathBuf::from(file),
+            PathBuf::from(std::env::var("TEST_RESULTS").unwrap()),
+            PathBuf::from(std::env::var("TEST_COUNTER").unwrap()),
+            std::env::var("TEST_DIGESTS").ok().map(PathBuf::from),
+        ),
+        Err(_) => (
+            own.path("exp.toml"),
+            own.path("results"),
+            own.counter(),
+            Some(own.path("digests.json")),
+        ),
     };
-    let results = PathBuf::from(std::env::var("TEST_RESULTS").unwrap());
-    let counter = PathBuf::from(std::env::var("TEST_COUNTER").unwrap());
-    let exp = Experiment::load(Path::new(&file), &[], &pipeline(&counter)).unwrap();
+    let exp = Experiment::load(&file, &[], &pipeline(&counter)).unwrap();
     let store = Store::new(&results);
     let r = exp.run(&store, &quiet()).unwrap();
     assert_eq!(r.failed(), 0, "{:?}", r.outcomes);
-    if let Ok(out) = std::env::var("TEST_DIGESTS") {
-        let mut digests = BTreeMap::new();
-        for n in exp.graph.nodes() {
-            let m = store.manifest(n.stage(), &n.key).expect("committed");
-            digests.insert(n.id().to_string(), m.outputs);
-        }
+    let mut digests = BTreeMap::new();
+    for n in exp.graph.nodes() {
+        let m = store.manifest(n.stage(), &n.key).expect("committed");
+        digests.insert(n.id().to_string(), m.outputs);
+    }
+    if let Some(out) = digests_out {
         fs::write(out, serde_json::to_string_pretty(&digests).unwrap()).unwrap();
+    }
+    if std::env::var(CHILD).is_err() {
+        let runs = fs::read_to_string(&counter).unwrap();
+        assert_eq!(
+            runs.lines().count(),
+            exp.graph.nodes().len(),
+            "each stage ran exactly once"
+        );
+        assert!(
+            digests.values().all(|d| !d.is_empty()),
+            "every stage committed outputs"
+        );
     }
 }
 
@@ -548,18 +572,12 @@ impl Drop for Child {
 
 fn child(env: &Env, extra: &[(&str, String)]) -> Command {
     let mut c = Command::new(std::env::current_exe().unwrap());
-    c.args([
-        "--ignored",
-        "--exact",
-        "child_entry",
-        "--nocapture",
-        "--test-threads=1",
-    ])
-    .env(CHILD, env.path("exp.toml"))
-    .env("TEST_RESULTS", env.path("results"))
-    .env("TEST_COUNTER", env.counter())
-    .stdout(Stdio::null())
-    .stderr(Stdio::null());
+    c.args(["--exact", "child_entry", "--nocapture", "--test-threads=1"])
+        .env(CHILD, env.path("exp.toml"))
+        .env("TEST_RESULTS", env.path("results"))
+        .env("TEST_COUNTER", env.counter())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null());
     for (k, v) in extra {
         c.env(k, v);
     }

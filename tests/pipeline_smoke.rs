@@ -83,11 +83,9 @@ fn smoke_runs_the_whole_dag_and_a_rerun_is_a_no_op() {
 
     // Training on the smoke dataset reduces the loss.
     for t in entries(dir.path(), "train") {
-        let cols = gaitlab::stages::table::read_f64_columns(
-            &t.join("out").join("curve.parquet"),
-            &["train_loss"],
-        )
-        .unwrap();
+        let path = t.join("out").join("curve.parquet");
+        let table = gaitlab::stages::report::columns::Table::read_parquet(&path).unwrap();
+        let cols = [table.floats("train_loss").unwrap()];
         let loss = &cols[0];
         assert!(
             loss.len() >= 2 && loss[loss.len() - 1] < loss[0],

@@ -4,7 +4,7 @@
 //! `src/stages/`), then add a factory here, in dependency order. A factory receives the
 //! resolved experiment and the instances made by earlier factories (to name its upstream):
 //!
-//! ```ignore
+//! ```text
 //! Pipeline::new()
 //!     .stage("collect", crate::stages::collect::instances)
 //!     .stage("train", crate::stages::train::instances)   // one per goal x seed, after "collect"

@@ -4,7 +4,7 @@
 //! (collect, then train, eval, plot); each factory sees the instances made before it so it can
 //! wire its upstream ids:
 //!
-//! ```ignore
+//! ```text
 //! Pipeline::new()
 //!     .stage("collect", |r, _| Ok(vec![StageInstance::new("collect", Collect::from(r)?)]))
 //!     .stage("train", |r, made| Ok(r.config.goals.keys().flat_map(|g| ...).collect()))

@@ -4,6 +4,7 @@ use std::sync::Arc;
 
 use nalgebra::Vector3;
 
+use super::quadruped::foothold::VelocityCommand;
 use super::quadruped::planner::{quadruped_gait, ContactPlanner};
 use super::quadruped::{ExpertConfig, QuadrupedMpcExpert};
 use super::Expert;
@@ -67,6 +68,24 @@ pub fn quadruped_gait_for(section: &ExpertSection, name: &str) -> Result<Gait, B
     Ok(g)
 }
 
+/// What both the Go2 expert and its standalone planner are built from.
+fn quadruped_parts(
+    desc: &RobotDescription,
+    section: &ExpertSection,
+    gait: &str,
+    command: [f64; 3],
+    plan_switches: usize,
+) -> Result<(ExpertConfig, Gait, VelocityCommand), BuildError> {
+    let cfg = quadruped_config(desc, section, plan_switches)?;
+    let g = quadruped_gait_for(section, gait)?;
+    let cmd = VelocityCommand {
+        vx: command[0],
+        vy: command[1],
+        yaw_rate: command[2],
+    };
+    Ok((cfg, g, cmd))
+}
+
 /// The expert of `section` for `desc`, starting in `gait` at `command`, publishing
 /// `plan_switches` switches per foot.
 pub fn build_expert(
@@ -78,13 +97,7 @@ pub fn build_expert(
 ) -> Result<Box<dyn Expert>, BuildError> {
     match section.kind {
         ExpertKind::QuadrupedMpc => {
-            let cfg = quadruped_config(desc, section, plan_switches)?;
-            let g = quadruped_gait_for(section, gait)?;
-            let cmd = super::quadruped::foothold::VelocityCommand {
-                vx: command[0],
-                vy: command[1],
-                yaw_rate: command[2],
-            };
+            let (cfg, g, cmd) = quadruped_parts(desc, section, gait, command, plan_switches)?;
             let e = QuadrupedMpcExpert::new(desc.clone(), cfg, g, cmd)
                 .map_err(|e| BuildError::Expert(e.to_string()))?;
             Ok(Box::new(e))
@@ -103,13 +116,7 @@ pub fn build_planner(
 ) -> Result<ContactPlanner, BuildError> {
     match section.kind {
         ExpertKind::QuadrupedMpc => {
-            let cfg = quadruped_config(desc, section, plan_switches)?;
-            let g = quadruped_gait_for(section, gait)?;
-            let cmd = super::quadruped::foothold::VelocityCommand {
-                vx: command[0],
-                vy: command[1],
-                yaw_rate: command[2],
-            };
+            let (cfg, g, cmd) = quadruped_parts(desc, section, gait, command, plan_switches)?;
             Ok(ContactPlanner::new(cfg, g, cmd, plan_switches + 1))
         }
         ExpertKind::BipedDcm => Err(BuildError::Unavailable("biped_dcm")),

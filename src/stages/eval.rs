@@ -22,7 +22,7 @@ use crate::sim::{
 
 use super::collect::{dataset_gaits, dataset_schema, robot_dir};
 use super::policy_io::goal_blocks;
-use super::table::{read_f64_columns, Table, Values};
+use super::table::{Table, Values};
 use super::train::POLICY_DIR;
 
 /// Who drives the robot in an eval instance.
@@ -230,10 +230,9 @@ impl Stage for EvalStage {
                     .upstream_of("eval")
                     .next()
                     .ok_or("policy eval needs the expert eval of its grid upstream")?;
-                let cols = read_f64_columns(
-                    &up.dir.join("episodes.parquet"),
-                    &["v_policy_x", "v_policy_y"],
-                )?;
+                let path = up.dir.join("episodes.parquet");
+                let table = super::report::columns::Table::read_parquet(&path)?;
+                let cols = [table.floats("v_policy_x")?, table.floats("v_policy_y")?];
                 if cols[0].len() != specs.len() {
                     return Err(format!(
                         "expert eval has {} episodes, this grid {}",

@@ -2,7 +2,7 @@
 //! `report.md` (the work is in [`crate::stages::report`]; this file is the engine glue).
 //!
 //! Register it after eval, depending on every eval and train instance:
-//! ```ignore
+//! ```text
 //! .stage("plot", |r, made| {
 //!     let mut inst = StageInstance::new("plot", Plot::new(&r.config));
 //!     for m in made.iter().filter(|m| m.stage.name() == "eval" || m.stage.name() == "train") {

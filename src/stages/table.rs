@@ -96,25 +96,3 @@ impl Table {
         Ok(())
     }
 }
-
-/// Reads named f64 columns of a parquet file.
-pub fn read_f64_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>, StageError> {
-    use polars::prelude::{ParquetReader, SerReader};
-    let f = File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let df = ParquetReader::new(f)
-        .finish()
-        .map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut out = Vec::with_capacity(names.len());
-    for n in names {
-        let col = df
-            .column(n)
-            .map_err(|_| format!("{}: no column `{n}`", path.display()))?
-            .f64()
-            .map_err(|e| format!("{}: column `{n}`: {e}", path.display()))?
-            .iter()
-            .map(|v| v.unwrap_or(f64::NAN))
-            .collect();
-        out.push(col);
-    }
-    Ok(out)
-}
