@@ -125,6 +125,48 @@ fn smoke_runs_the_whole_dag_and_a_rerun_is_a_no_op() {
         pngs >= 1 && svgs >= 1,
         "figures in the view: {pngs} png, {svgs} svg"
     );
+
+    // Every trained policy is published runnable; the episode command drives the robot with
+    // it and, shadowed by the expert, reports the torque gap on the states it visits.
+    let policy = view.join("policies").join("con_seed0");
+    for f in [
+        "policy/policy.json",
+        "policy/policy.safetensors",
+        "train.json",
+    ] {
+        assert!(policy.join(f).exists(), "{} published", f);
+    }
+    for extra in ["--shadow-expert", "--expert-drives"] {
+        let args: Vec<String> = [
+            "gaitlab",
+            "episode",
+            "--robot",
+            "go2",
+            "--controller",
+            "policy",
+            "--policy",
+            &policy.display().to_string(),
+            "--vx",
+            "0.2",
+            "--seconds",
+            "0.3",
+            extra,
+            "--json",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        let mut out = Vec::new();
+        execute(args, &pipeline(), &mut out).unwrap_or_else(|e| panic!("episode {extra}: {e}"));
+        let report: serde_json::Value = serde_json::from_slice(&out).expect("json report");
+        let shadow = &report["controller_stats"]["shadow_expert"];
+        let err = shadow["torque_error_nm"].as_f64().expect("shadow error");
+        assert!(err.is_finite() && err > 0.0, "{report}");
+        assert!(!shadow["bins"].as_array().unwrap().is_empty(), "{report}");
+        if extra == "--expert-drives" {
+            assert_eq!(report["survived"], true, "the expert drives: {report}");
+        }
+    }
 }
 
 fn walk(dir: &Path) -> Vec<PathBuf> {

@@ -3,11 +3,13 @@
 use std::sync::Arc;
 
 use super::episode_cmd::EpisodeArgs;
+use super::trained_policy::ShadowedPolicy;
 use super::CliError;
 use crate::config::schema::{ExpertKind, ExpertSection};
+use crate::eval::EpisodeSpec;
 use crate::expert::{build_expert, Expert};
 use crate::robot::RobotDescription;
-use crate::sim::{Controller, PdHoldController};
+use crate::sim::{Actuation, Controller, PdHoldController};
 
 /// A controller plus what it can report after the episode.
 pub trait EpisodeController {
@@ -39,7 +41,7 @@ impl EpisodeController for ExpertController {
 }
 
 /// Names accepted by `--controller`.
-pub const CONTROLLERS: &[&str] = &["stand", "expert"];
+pub const CONTROLLERS: &[&str] = &["stand", "expert", "policy"];
 
 /// The expert section a robot uses when no experiment file says otherwise.
 pub fn default_expert_section(desc: &RobotDescription) -> ExpertSection {
@@ -50,30 +52,71 @@ pub fn default_expert_section(desc: &RobotDescription) -> ExpertSection {
     section
 }
 
-/// Builds the controller `args.controller` for `desc`.
+/// The gait an episode starts with when `--gait` is not given.
+fn default_gait(desc: &RobotDescription) -> &'static str {
+    if desc.feet.len() == 2 {
+        "walk"
+    } else {
+        "trot"
+    }
+}
+
+/// Builds the controller `args.controller` for `desc`, with the actuation its commands need.
 pub fn build(
     desc: &Arc<RobotDescription>,
     args: &EpisodeArgs,
     switches: &[(f64, String)],
-) -> Result<Box<dyn EpisodeController>, CliError> {
+) -> Result<(Box<dyn EpisodeController>, Actuation), CliError> {
+    if args.controller != "policy"
+        && (args.policy.is_some() || args.shadow_expert || args.expert_drives)
+    {
+        return Err(CliError::Input(
+            "--policy, --shadow-expert and --expert-drives need --controller policy".into(),
+        ));
+    }
+    let torque = Actuation::Torque;
     match args.controller.as_str() {
         "stand" => {
             if !switches.is_empty() {
                 return Err(CliError::Input("--switch needs --controller expert".into()));
             }
-            Ok(Box::new(Plain(PdHoldController::stand(desc))))
+            Ok((Box::new(Plain(PdHoldController::stand(desc))), torque))
+        }
+        "policy" => {
+            let dir = args.policy.as_ref().ok_or_else(|| {
+                CliError::Input(
+                    "--controller policy needs --policy DIR (e.g. \
+                     results/quadruped_ood/policies/con_seed0)"
+                        .into(),
+                )
+            })?;
+            let spec = EpisodeSpec {
+                grid: "cli".into(),
+                gait: args
+                    .gait
+                    .clone()
+                    .unwrap_or_else(|| default_gait(desc).into()),
+                vx: args.vx,
+                vy: args.vy,
+                episode: 0,
+                seconds: args.seconds,
+                switches: switches.to_vec(),
+                pushes: Vec::new(),
+            };
+            let (c, actuation) =
+                ShadowedPolicy::build(desc, dir, &spec, args.shadow_expert, args.expert_drives)?;
+            Ok((Box::new(c), actuation))
         }
         "expert" => {
             let section = default_expert_section(desc);
-            let default_gait = if desc.feet.len() == 2 { "walk" } else { "trot" };
-            let gait = args.gait.as_deref().unwrap_or(default_gait);
+            let gait = args.gait.as_deref().unwrap_or(default_gait(desc));
             let mut e = build_expert(desc, &section, gait, [args.vx, args.vy, args.yaw_rate], 1)
                 .map_err(|e| CliError::Input(e.to_string()))?;
             for (t, g) in switches {
                 e.request_gait(*t, g)
                     .map_err(|m| CliError::Input(format!("--switch {t}:{g}: {m}")))?;
             }
-            Ok(Box::new(ExpertController(e)))
+            Ok((Box::new(ExpertController(e)), torque))
         }
         other => Err(CliError::Input(format!(
             "unknown controller `{other}` for robot {} (known: {})",

@@ -23,9 +23,22 @@ pub struct EpisodeArgs {
     /// Robot: a name under `robots/` (go2, bolt) or a robot folder.
     #[arg(long)]
     pub robot: String,
-    /// Controller: `stand` (PD hold with static feed-forward) or `expert`.
+    /// Controller: `stand` (PD hold with static feed-forward), `expert`, or `policy` (needs
+    /// `--policy`).
     #[arg(long, default_value = "stand")]
     pub controller: String,
+    /// A trained policy: a train stage's output folder or its copy
+    /// `results/<experiment>/policies/<goal>_seed<s>`.
+    #[arg(long)]
+    pub policy: Option<PathBuf>,
+    /// With `--controller policy`: run the expert on every state the policy visits and report
+    /// the torque gap (the on-policy imitation error) per 0.25 s.
+    #[arg(long)]
+    pub shadow_expert: bool,
+    /// With `--controller policy`: the expert drives and the policy only shadows it (the
+    /// off-policy imitation error on the expert's own states).
+    #[arg(long)]
+    pub expert_drives: bool,
     /// Gait for the expert (go2: trot, jump, stand; bolt: walk, run).
     #[arg(long)]
     pub gait: Option<String>,
@@ -103,7 +116,14 @@ pub fn episode(args: &EpisodeArgs, out: &mut dyn Write) -> Result<(), CliError> 
         Some(s) => parse_switches(s)?,
         None => Vec::new(),
     };
-    let mut sim = Simulator::new(desc.clone(), SimOptions::default())?;
+    let (mut controller, actuation) = super::controllers::build(&desc, args, &switches)?;
+    let mut sim = Simulator::new(
+        desc.clone(),
+        SimOptions {
+            actuation,
+            ..SimOptions::default()
+        },
+    )?;
     sim.set_pushes(pushes)?;
     if args.drop != 0.0 {
         let mut q = desc.nominal_q();
@@ -112,7 +132,6 @@ pub fn episode(args: &EpisodeArgs, out: &mut dyn Write) -> Result<(), CliError> 
         }
         sim.set_state(&q, &nalgebra::DVector::zeros(desc.model.nv()))?;
     }
-    let mut controller = super::controllers::build(&desc, args, &switches)?;
     let opts = EpisodeOptions {
         seconds: args.seconds,
         control_dt: desc.control_dt,

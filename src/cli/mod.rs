@@ -6,6 +6,7 @@ mod controllers;
 mod episode_cmd;
 pub mod pipeline;
 mod robot_cmd;
+mod trained_policy;
 
 use std::ffi::OsString;
 use std::io::Write;

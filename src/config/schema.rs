@@ -252,6 +252,10 @@ pub struct RolloutSection {
     /// `[rollout.pushes]`: random pushes during collection (default: none).
     #[serde(default)]
     pub pushes: Pushes,
+    /// `[rollout.action_noise]`: noise added to the torques the expert applies while its clean
+    /// action is recorded (DART-style; default: none).
+    #[serde(default)]
+    pub action_noise: ActionNoise,
     /// Record one dataset sample every N control ticks (default 1).
     #[serde(default = "default_sample_every")]
     pub sample_every_ticks: u32,
@@ -299,6 +303,7 @@ impl Default for RolloutSection {
             perturb_every_s: default_perturb_every(),
             sigma: PerturbationSigma::default(),
             pushes: Pushes::default(),
+            action_noise: ActionNoise::default(),
             sample_every_ticks: default_sample_every(),
         }
     }
@@ -350,6 +355,35 @@ impl Default for PerturbationSigma {
             base_lin_vel: default_sigma_vel(),
             base_ang_vel: default_sigma_vel(),
             joint_vel: default_sigma_qd(),
+        }
+    }
+}
+
+/// Noise injected into the expert's applied torques during collection (`[rollout.action_noise]`).
+///
+/// The dataset keeps the expert's clean action as the label, so it shows how the expert
+/// corrects the drift a policy's own small errors cause — states a noise-free rollout never
+/// visits (Laskey et al., DART).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActionNoise {
+    /// Standard deviation as a fraction of each joint's torque limit (default 0 = off).
+    #[serde(default)]
+    pub torque_fraction: f64,
+    /// Seconds each noise sample is held; white noise at 1 kHz would average out (default 0.05).
+    #[serde(default = "default_noise_hold")]
+    pub hold_s: f64,
+}
+
+fn default_noise_hold() -> f64 {
+    0.05
+}
+
+impl Default for ActionNoise {
+    fn default() -> Self {
+        Self {
+            torque_fraction: 0.0,
+            hold_s: default_noise_hold(),
         }
     }
 }

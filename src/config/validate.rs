@@ -274,6 +274,19 @@ impl Validate for RolloutSection {
             sc.non_negative(k, v);
         }
         self.pushes.validate(&mut c.at("pushes"));
+        self.action_noise.validate(&mut c.at("action_noise"));
+    }
+}
+
+impl Validate for ActionNoise {
+    fn validate(&self, c: &mut Checker<'_>) {
+        c.check(
+            self.torque_fraction.is_finite() && (0.0..=1.0).contains(&self.torque_fraction),
+            "torque_fraction",
+            "a fraction of the torque limit in [0, 1]",
+            self.torque_fraction,
+        );
+        c.positive("hold_s", self.hold_s);
     }
 }
 

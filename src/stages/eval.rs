@@ -94,28 +94,17 @@ impl EvalStage {
         let mut options = SimOptions::default();
         let mut controller: Box<dyn Controller> = match (&self.driver, policy) {
             (Driver::Policy { goal, action, .. }, Some(p)) => {
-                let blocks = goal_blocks(goal);
-                let k = blocks
-                    .iter()
-                    .map(|b| match b {
-                        crate::goal::GoalBlock::Contact { horizon } => *horizon,
-                        _ => 1,
-                    })
-                    .max()
-                    .unwrap_or(1);
-                let planner = build_planner(desc, &self.expert, &spec.gait, cmd, k)
-                    .map_err(|e| e.to_string())?;
-                let schema = dataset_schema(desc, &self.gaits).map_err(|e| e.to_string())?;
-                if *action == ActionKind::Pd {
-                    options.actuation = Actuation::Pd {
-                        kp: desc.policy_kp.clone(),
-                        kd: desc.policy_kd.clone(),
-                    };
-                }
-                Box::new(
-                    PolicyController::new(p.clone(), planner, &schema, blocks, cmd, &spec.switches)
-                        .map_err(|e| e.to_string())?,
-                )
+                let (controller, actuation) = build_policy_controller(
+                    desc,
+                    &self.expert,
+                    p.clone(),
+                    &goal_blocks(goal),
+                    *action,
+                    &self.gaits,
+                    spec,
+                )?;
+                options.actuation = actuation;
+                Box::new(controller)
             }
             _ => {
                 let mut e = build_expert(desc, &self.expert, &spec.gait, cmd, 1)
@@ -142,6 +131,47 @@ impl EvalStage {
             v: out.mean_velocity,
         })
     }
+}
+
+/// A policy in closed loop on `spec`'s command and gait switches, with its goal blocks built
+/// online by the expert's contact planner, and the actuation its actions need.
+pub fn build_policy_controller(
+    desc: &Arc<RobotDescription>,
+    expert: &ExpertSection,
+    policy: Policy,
+    blocks: &[crate::goal::GoalBlock],
+    action: ActionKind,
+    gaits: &[String],
+    spec: &EpisodeSpec,
+) -> Result<(PolicyController, Actuation), String> {
+    let cmd = [spec.vx, spec.vy, 0.0];
+    let k = blocks
+        .iter()
+        .map(|b| match b {
+            crate::goal::GoalBlock::Contact { horizon } => *horizon,
+            _ => 1,
+        })
+        .max()
+        .unwrap_or(1);
+    let planner = build_planner(desc, expert, &spec.gait, cmd, k).map_err(|e| e.to_string())?;
+    let schema = dataset_schema(desc, gaits).map_err(|e| e.to_string())?;
+    let actuation = match action {
+        ActionKind::Pd => Actuation::Pd {
+            kp: desc.policy_kp.clone(),
+            kd: desc.policy_kd.clone(),
+        },
+        ActionKind::Torque => Actuation::Torque,
+    };
+    let controller = PolicyController::new(
+        policy,
+        planner,
+        &schema,
+        blocks.to_vec(),
+        cmd,
+        &spec.switches,
+    )
+    .map_err(|e| e.to_string())?;
+    Ok((controller, actuation))
 }
 
 /// `Box<dyn Expert>` as a plain controller.

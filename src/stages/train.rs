@@ -12,7 +12,10 @@ use crate::config::schema::{GoalSpec, Loss, NetworkSection, TrainSection};
 use crate::config::Resolved;
 use crate::dataset::Dataset;
 use crate::engine::stage::{Stage, StageContext, StageError, StageInstance, Summary};
-use crate::policy::{train_with_progress, BcDataset, LossKind, NetworkConfig, TrainConfig};
+use crate::policy::{
+    train_with_progress, BcDataset, LossKind, NetworkConfig, TrainConfig, DESCRIPTION_FILE,
+    WEIGHTS_FILE,
+};
 
 use super::collect::DATASET_DIR;
 use super::policy_io::{goal_blocks, input_columns, input_layout, output_columns};
@@ -20,6 +23,8 @@ use super::table::{Table, Values};
 
 /// Folder of the trained policy inside the stage output.
 pub const POLICY_DIR: &str = "policy";
+/// What the policy was trained on (goal blocks, gaits, action kind, losses), beside [`POLICY_DIR`].
+pub const TRAIN_INFO_FILE: &str = "train.json";
 
 /// Training of one policy for one seed.
 pub struct TrainStage {
@@ -154,6 +159,8 @@ impl Stage for TrainStage {
             "seed": self.seed,
             "blocks": blocks.iter().map(|b| b.name()).collect::<Vec<_>>(),
             "contact_horizon": self.goal.contact_horizon,
+            "gaits": schema.gaits(),
+            "action": self.network.action,
             "inputs": inputs.len(),
             "outputs": a,
             "rows": n_rows,
@@ -162,8 +169,20 @@ impl Stage for TrainStage {
             "best_val_loss": best_val.is_finite().then_some(best_val),
             "seconds": last.map(|e| e.seconds),
         });
-        std::fs::write(out.join("train.json"), serde_json::to_vec_pretty(&info)?)?;
-        let mut s = Summary::default().metric("rows", n_rows as f64);
+        std::fs::write(out.join(TRAIN_INFO_FILE), serde_json::to_vec_pretty(&info)?)?;
+        // The view gets a runnable copy: `gaitlab episode --controller policy --policy <dir>`.
+        let view = format!("policies/{}_seed{}", self.policy, self.seed);
+        let mut s = Summary::default()
+            .metric("rows", n_rows as f64)
+            .publish(
+                format!("{POLICY_DIR}/{WEIGHTS_FILE}"),
+                format!("{view}/{POLICY_DIR}/{WEIGHTS_FILE}"),
+            )
+            .publish(
+                format!("{POLICY_DIR}/{DESCRIPTION_FILE}"),
+                format!("{view}/{POLICY_DIR}/{DESCRIPTION_FILE}"),
+            )
+            .publish(TRAIN_INFO_FILE, format!("{view}/{TRAIN_INFO_FILE}"));
         if let Some(e) = last {
             s = s.metric("final_train_loss", e.train_loss);
         }

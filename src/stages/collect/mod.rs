@@ -4,6 +4,7 @@
 //! Output: `dataset/` (parquet + `dataset.json` sidecar, see docs/dataset.md) and
 //! `collect.json` (kept/discarded rollout counts by reason, sampled segments).
 
+mod action_noise;
 mod recorder;
 mod rollout;
 pub mod segments;

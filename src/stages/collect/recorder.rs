@@ -8,6 +8,7 @@ use crate::expert::Expert;
 use crate::goal::{FootSwitch, GoalInputs};
 use crate::sim::{Controller, RobotState};
 
+use super::action_noise::TorqueNoise;
 use super::segments::{segment_at, Segment};
 
 /// A state worth restarting from: a gait-cycle start on the nominal rollout.
@@ -48,6 +49,8 @@ pub struct Recorder<'a> {
     pub snapshots: Vec<Snapshot>,
     /// Error raised inside `act` (ends the episode as a controller failure).
     pub error: Option<String>,
+    /// Noise on the applied (not the recorded) torques.
+    noise: Option<TorqueNoise>,
 }
 
 impl<'a> Recorder<'a> {
@@ -88,7 +91,14 @@ impl<'a> Recorder<'a> {
             last_snapshot: 0.0,
             snapshots: Vec::new(),
             error: None,
+            noise: None,
         }
+    }
+
+    /// Adds `noise` to every applied torque; the recorded action stays the expert's.
+    pub fn with_noise(mut self, noise: Option<TorqueNoise>) -> Self {
+        self.noise = noise;
+        self
     }
 
     /// Points the expert at the segment active at `t` (command and gait), once per segment.
@@ -181,6 +191,9 @@ impl Controller for Recorder<'_> {
         self.expert.act(state, command)?;
         if self.tick.is_multiple_of(self.sample_every) {
             self.record(state, command)?;
+        }
+        if let Some(n) = self.noise.as_mut() {
+            n.apply(command);
         }
         self.tick += 1;
         Ok(())

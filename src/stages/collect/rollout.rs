@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::config::schema::{ExpertSection, RolloutSection};
@@ -14,6 +14,7 @@ use crate::expert::build_expert;
 use crate::robot::{ContactPerturbation, GroupValues, PerturbationOptions, RobotDescription};
 use crate::sim::{run_episode, EpisodeOptions, Push, SimOptions, Simulator, TerminationLimits};
 
+use super::action_noise::TorqueNoise;
 use super::recorder::Recorder;
 use super::segments::{sample_segments, segment_at, total_duration, Segment};
 
@@ -172,7 +173,17 @@ fn run_one(
         ctx.rollout.sample_every_ticks as usize,
         ctx.contact_horizon,
         snapshot_every,
-    );
+    )
+    .with_noise(if ctx.rollout.action_noise.torque_fraction > 0.0 {
+        TorqueNoise::new(
+            &ctx.rollout.action_noise,
+            &desc.torque_limits,
+            desc.control_dt,
+            rng.gen(),
+        )
+    } else {
+        None
+    });
     let opts = EpisodeOptions {
         seconds: t_end - t0,
         control_dt: desc.control_dt,
