@@ -411,3 +411,38 @@ fn progress_bar_reports_epochs_and_losses() {
         )
     );
 }
+
+#[test]
+fn dropout_is_seeded_regularises_training_only_and_rejects_bad_values() {
+    let data = synthetic(12, 40, 41);
+    let (layout, out) = layouts();
+    let net = NetworkConfig {
+        hidden: vec![32, 32],
+    };
+    let cfg = TrainConfig {
+        dropout: 0.3,
+        ..quiet(5, 8)
+    };
+    let a = train(&data, &layout, &out, &net, &cfg).unwrap();
+    let b = train(&data, &layout, &out, &net, &cfg).unwrap();
+    assert!(
+        a.checkpoint.weights == b.checkpoint.weights,
+        "same seed, same dropout masks"
+    );
+    let plain = train(&data, &layout, &out, &net, &quiet(5, 8)).unwrap();
+    assert!(
+        a.checkpoint.weights != plain.checkpoint.weights,
+        "dropout changes the training"
+    );
+    // Dropout noise inflates the training loss relative to the no-dropout run.
+    let last = |o: &TrainingOutcome| o.curve.last().unwrap().train_loss;
+    assert!(last(&a) > last(&plain), "{} vs {}", last(&a), last(&plain));
+    let bad = TrainConfig {
+        dropout: 1.0,
+        ..quiet(1, 0)
+    };
+    assert!(matches!(
+        train(&data, &layout, &out, &net, &bad),
+        Err(PolicyError::InvalidConfig { ref key, .. }) if key == "train.dropout"
+    ));
+}

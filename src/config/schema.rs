@@ -609,6 +609,9 @@ pub struct TrainSection {
     /// L2 weight decay (default 0).
     #[serde(default)]
     pub weight_decay: f64,
+    /// Dropout probability after each hidden layer during training, in [0, 1) (default 0).
+    #[serde(default)]
+    pub dropout: f64,
     /// Fraction of rollouts held out for validation, in [0, 1) (default 0.2).
     #[serde(default = "default_val_fraction")]
     pub val_fraction: f64,
@@ -641,6 +644,7 @@ impl Default for TrainSection {
             batch_size: default_batch(),
             epochs: default_epochs(),
             weight_decay: 0.0,
+            dropout: 0.0,
             val_fraction: default_val_fraction(),
             early_stopping_patience: None,
         }

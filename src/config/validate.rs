@@ -351,6 +351,12 @@ impl Validate for TrainSection {
         c.check(self.epochs >= 1, "epochs", "at least 1 epoch", self.epochs);
         c.non_negative("weight_decay", self.weight_decay);
         c.check(
+            (0.0..1.0).contains(&self.dropout),
+            "dropout",
+            "a probability in [0, 1)",
+            self.dropout,
+        );
+        c.check(
             (0.0..1.0).contains(&self.val_fraction),
             "val_fraction",
             "a fraction in [0, 1)",

@@ -28,6 +28,10 @@ fn backend(e: impl std::fmt::Debug) -> PolicyError {
 pub(crate) struct AdamSettings {
     pub learning_rate: f64,
     pub weight_decay: f64,
+    /// Dropout probability on hidden activations in training steps.
+    pub dropout: f64,
+    /// Seeds the dropout masks.
+    pub seed: u64,
 }
 
 /// An MLP whose parameters live in dfdx tensors, plus its Adam state.
@@ -38,12 +42,14 @@ pub(crate) struct DfdxMlp {
     step: i32,
     moment1: Gradients<f32, Cpu>,
     moment2: Gradients<f32, Cpu>,
+    dropout: f64,
 }
 
 impl DfdxMlp {
     /// Copies `weights` into dfdx tensors.
     pub(crate) fn new(weights: &MlpWeights, settings: AdamSettings) -> Self {
-        let dev = Cpu::default();
+        // The device's generator draws the dropout masks: seeded, so training is reproducible.
+        let dev = Cpu::seed_from_u64(settings.seed);
         let layers = weights
             .layers()
             .iter()
@@ -68,6 +74,7 @@ impl DfdxMlp {
             step: 0,
             moment1: Gradients::leaky(),
             moment2: Gradients::leaky(),
+            dropout: settings.dropout,
         }
     }
 
@@ -100,6 +107,7 @@ impl DfdxMlp {
     fn forward<T: Tape<f32, Cpu> + Merge<T>>(
         &self,
         x: Matrix<T>,
+        dropout: f64,
     ) -> Result<Matrix<T>, PolicyError> {
         let last = self.layers.len() - 1;
         let mut x = x;
@@ -115,7 +123,13 @@ impl DfdxMlp {
                 .try_broadcast_like::<(usize, usize), Axis<0>>(&shape)
                 .map_err(backend)?;
             let y = y + bias;
-            x = if k < last { y.relu() } else { y };
+            x = if k == last {
+                y
+            } else if dropout > 0.0 {
+                y.relu().try_dropout(dropout).map_err(backend)?
+            } else {
+                y.relu()
+            };
         }
         Ok(x)
     }
@@ -126,7 +140,7 @@ impl DfdxMlp {
         let x = self
             .dev
             .tensor_from_vec(inputs.to_vec(), (rows, self.input_width()));
-        Ok(self.forward(x)?.as_vec())
+        Ok(self.forward(x, 0.0)?.as_vec())
     }
 
     /// One Adam step on a mini-batch; returns the batch loss before the step.
@@ -145,7 +159,7 @@ impl DfdxMlp {
         let y = self.dev.tensor_from_vec(targets.to_vec(), (rows, a));
         // A fresh leaky gradient store per step: parameter gradients are allocated by the
         // backward ops themselves and everything is dropped after the update.
-        let pred = self.forward(x.traced(Gradients::leaky()))?;
+        let pred = self.forward(x.traced(Gradients::leaky()), self.dropout)?;
         let loss = match loss {
             LossKind::L1 => mae_loss(pred, y),
             LossKind::Mse => mse_loss(pred, y),
@@ -210,6 +224,8 @@ pub fn dfdx_forward(
         AdamSettings {
             learning_rate: 0.0,
             weight_decay: 0.0,
+            dropout: 0.0,
+            seed: 0,
         },
     );
     net.predict(inputs, rows)

@@ -68,6 +68,9 @@ pub struct TrainConfig {
     pub learning_rate: f64,
     /// L2 weight decay added to the gradient (PyTorch `Adam(weight_decay=..)`).
     pub weight_decay: f64,
+    /// Probability of zeroing each hidden activation during training (inverted dropout after
+    /// every hidden ReLU; upstream ILPD uses 0.3). Inference never drops.
+    pub dropout: f64,
     /// Rows per mini-batch (the last batch of an epoch may be smaller).
     pub batch_size: usize,
     /// Maximum number of passes over the training split.
@@ -97,6 +100,7 @@ impl Default for TrainConfig {
         Self {
             learning_rate: 1e-3,
             weight_decay: 0.0,
+            dropout: 0.0,
             batch_size: 256,
             epochs: 100,
             loss: LossKind::L1,
@@ -130,6 +134,12 @@ impl TrainConfig {
             return bad(
                 "weight_decay",
                 format!("must be >= 0, got {}", self.weight_decay),
+            );
+        }
+        if !(0.0..1.0).contains(&self.dropout) {
+            return bad(
+                "dropout",
+                format!("must be in [0, 1), got {}", self.dropout),
             );
         }
         if self.batch_size == 0 {
@@ -530,6 +540,8 @@ fn train_in_pool(
         AdamSettings {
             learning_rate: config.learning_rate,
             weight_decay: config.weight_decay,
+            dropout: config.dropout,
+            seed: config.seed,
         },
     );
 

@@ -107,6 +107,7 @@ impl Stage for TrainStage {
         let config = TrainConfig {
             learning_rate: self.train.lr,
             weight_decay: self.train.weight_decay,
+            dropout: self.train.dropout,
             batch_size: self.train.batch_size as usize,
             epochs: self.train.epochs as usize,
             loss: match self.train.loss {
