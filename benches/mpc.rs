@@ -5,9 +5,12 @@
 //! Also: the real-time factor of a 10 s expert episode on one core, and with the argument
 //! `grid` the issue-4 velocity grids (7 × 7 over vx ∈ [-0.1, 0.5], vy ∈ [-0.3, 0.3], 10 s, trot
 //! and jump) as markdown tables; `grid-ood` runs the wider range (vx up to 1.2, |vy| up to 0.6).
+//! `switch` runs the 20 seeded trot → jump → trot trials of issue 4 (base seed 7;
+//! `switch SEED N` for others) and prints their table and survival count; `switch-trace SEED`
+//! prints one trial's base attitude, height and contact flags every 10 ms.
 //!
-//! Run: `cargo bench --bench mpc [-- grid|grid-ood]` or, sharing the release build,
-//! `cargo test --release --bench mpc [-- grid|grid-ood]`.
+//! Run: `cargo bench --bench mpc [-- grid|grid-ood|switch|switch-trace SEED]` or, sharing the
+//! release build, `cargo test --release --bench mpc [-- ...]`.
 
 use std::time::Duration;
 
@@ -197,8 +200,125 @@ fn grids(ood: bool) {
     }
 }
 
+fn switch_trials(args: &[String]) {
+    use gaitlab::expert::quadruped::switch_trials::{draw_trials, run_switch_trials};
+    use gaitlab::expert::quadruped::ExpertConfig;
+    let seed = args.first().and_then(|a| a.parse().ok()).unwrap_or(7);
+    let n = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(20);
+    let desc = go2();
+    let cfg = ExpertConfig::for_robot(&desc).expect("config");
+    let trials = draw_trials(seed, n);
+    let s = run_switch_trials(
+        &desc,
+        &cfg,
+        &gaitlab::sim::SimOptions::default(),
+        &trials,
+        10.0,
+    )
+    .expect("trials");
+    println!("trot -> jump -> trot, base seed {seed}, 10 s\n");
+    println!("{}", s.to_markdown());
+}
+
+fn switch_trace(args: &[String]) {
+    use gaitlab::expert::quadruped::switch_trials::SwitchTrial;
+    use gaitlab::expert::quadruped::{ExpertConfig, QuadrupedMpcExpert};
+    use gaitlab::gait::ContactTimeline;
+    use gaitlab::sim::{Controller, Simulator, TerminationLimits};
+    let seed = args.first().and_then(|a| a.parse().ok()).unwrap_or(7);
+    let trial = SwitchTrial::draw(seed);
+    let mut ep = trial.episode(10.0);
+    // `switch-trace SEED VX VY [t:gait ...]` overrides the command and the switches
+    if let (Some(vx), Some(vy)) = (
+        args.get(1).and_then(|a| a.parse().ok()),
+        args.get(2).and_then(|a| a.parse().ok()),
+    ) {
+        ep.cmd.vx = vx;
+        ep.cmd.vy = vy;
+        ep.switches = args[3..]
+            .iter()
+            .filter_map(|a| a.split_once(':'))
+            .filter_map(|(t, g)| {
+                Some((
+                    t.parse().ok()?,
+                    gaitlab::expert::quadruped::planner::quadruped_gait(g, 4)?,
+                ))
+            })
+            .collect();
+        if let Some(g) = ep
+            .switches
+            .first()
+            .filter(|s| s.0 == 0.0)
+            .map(|s| s.1.clone())
+        {
+            ep.gait = g;
+            ep.switches.remove(0);
+        }
+    }
+    let desc = go2();
+    let cfg = ExpertConfig::for_robot(&desc).expect("config");
+    let mut sim = Simulator::new(desc.clone(), gaitlab::sim::SimOptions::default()).expect("sim");
+    let mut ex =
+        QuadrupedMpcExpert::new(desc.clone(), cfg, ep.gait.clone(), ep.cmd).expect("expert");
+    for (t, g) in &ep.switches {
+        ex.schedule_switch(*t, g.clone()).expect("switch");
+    }
+    let limits = TerminationLimits::from_description(&desc);
+    println!(
+        "{:?} {:?}",
+        ep.cmd,
+        ep.switches
+            .iter()
+            .map(|s| (s.0, s.1.name.clone()))
+            .collect::<Vec<_>>()
+    );
+    println!("t gait sched contact roll pitch z vx vy wx wy");
+    let mut cmd = vec![0.0; desc.model.n_joints()];
+    ex.reset(sim.state());
+    let steps = (ep.seconds / desc.control_dt).round() as usize;
+    for k in 0..steps {
+        let st = sim.state();
+        let t = st.t;
+        if k % 10 == 0 {
+            let rpy = st.base_rpy();
+            let v = st.base_linear_velocity_world();
+            let w = st.base_angular_velocity_world();
+            let flags = |f: &dyn Fn(usize) -> bool| {
+                (0..4)
+                    .map(|i| if f(i) { '1' } else { '0' })
+                    .collect::<String>()
+            };
+            println!(
+                "{t:.3} {} {} {} {:+.3} {:+.3} {:.3} {:+.3} {:+.3} {:+.2} {:+.2}",
+                ex.scheduler().gait_at(t).name,
+                flags(&|i| ex.scheduler().in_stance(i, t)),
+                flags(&|i| st.contact[i]),
+                rpy.x,
+                rpy.y,
+                st.q[2],
+                v.x,
+                v.y,
+                w.x,
+                w.y
+            );
+        }
+        ex.act(sim.state(), &mut cmd).expect("act");
+        sim.step(&cmd).expect("step");
+        if let Some(r) = limits.check(sim.state()) {
+            println!("terminated at {:.3}: {}", sim.state().t, r.as_str());
+            break;
+        }
+    }
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
+    if let Some(i) = args.iter().position(|a| a == "switch") {
+        return switch_trials(&args[i + 1..]);
+    }
+    if let Some(i) = args.iter().position(|a| a == "switch-trace") {
+        return switch_trace(&args[i + 1..]);
+    }
     if args.iter().any(|a| a == "grid") {
         return grids(false);
     }

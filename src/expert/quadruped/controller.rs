@@ -17,11 +17,12 @@ use crate::robot::{
 };
 use crate::sim::{Controller, RobotState};
 
+use super::centroidal::Centroidal;
 use super::foothold::{
-    plan_touchdowns, predict_base, BaseMotion, FootholdConfig, PlannedTouchdown, VelocityCommand,
+    plan_touchdowns, BaseMotion, FootholdConfig, PlannedTouchdown, VelocityCommand,
 };
 use super::plan::ContactPlan;
-use super::reference::reference_trajectory;
+use super::reference::{add_flight_arcs, reference_trajectory};
 use super::srb_mpc::{MpcError, MpcInput, SrbMpc, SrbMpcConfig, SrbState};
 use super::swing::{SwingSample, SwingTrajectory};
 use super::whole_body::{FootTask, WholeBody, WholeBodyGains};
@@ -131,6 +132,12 @@ impl ExpertConfig {
 fn has_flight_phase(gait: &Gait) -> bool {
     (0..200).any(|k| (0..gait.n_feet()).all(|i| !gait.in_stance(i, k as f64 / 200.0)))
 }
+
+/// Apex of flight-phase swings above the higher end point, in the base frame (m). The ground
+/// falls away by itself in a jump; lifting the feet further only swings the legs, and the
+/// legs' pitch and roll momentum turns the trunk in the air (0.055 m pitched it 0.14 rad per
+/// flight, nose up, at zero speed).
+pub const FLIGHT_SWING_APEX: f64 = 0.0;
 
 /// MPC solve-time statistics of an expert run.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -311,7 +318,8 @@ impl QuadrupedMpcExpert {
 
     fn replan(&mut self, state: &RobotState) {
         let t = state.t;
-        let scale = if has_flight_phase(self.scheduler.gait_at(t)) {
+        let flight_gait = has_flight_phase(self.scheduler.gait_at(t));
+        let scale = if flight_gait {
             FLIGHT_GAIT_INERTIA_SCALE
         } else {
             TRUNK_INERTIA_SCALE
@@ -335,10 +343,19 @@ impl QuadrupedMpcExpert {
             .rem_euclid(2.0 * std::f64::consts::PI)
             - std::f64::consts::PI;
         rpy.z = self.heading + dyaw;
+        // In a gait with flight phases the MPC's angular velocity is the locked one, I_c⁻¹ L:
+        // at lift-off the legs still move fast relative to the trunk, and their momentum turns
+        // the trunk once they settle in the air; the trunk's own rate hid that from the MPC
+        // (0.5 rad/s of nose-up pitch per flight at zero speed).
+        let omega = if flight_gait {
+            Centroidal::compute(&self.model, &mut self.data, &state.q, &state.v).locked_omega
+        } else {
+            state.base_angular_velocity_world()
+        };
         let x0 = SrbState {
             rpy,
             pos: com,
-            omega: state.base_angular_velocity_world(),
+            omega,
             vel: com_vel,
         };
         let base_pos = state.base_position();
@@ -388,6 +405,7 @@ impl QuadrupedMpcExpert {
             dt,
             &mut self.reference,
         );
+        add_flight_arcs(&self.scheduler, t, dt, &mut self.reference);
         let input = MpcInput {
             x0,
             reference: &self.reference,
@@ -406,13 +424,37 @@ impl QuadrupedMpcExpert {
         }
         // retarget swing feet to the new footholds
         for i in 0..nf {
-            if self.swing_in_base[i] {
+            let Some(td) = self.touchdowns[i].first().copied() else {
                 continue;
-            }
-            if let (Some(tr), Some(td)) = (self.swing[i].as_mut(), self.touchdowns[i].first()) {
-                tr.end = td.pos;
+            };
+            let end = if self.swing_in_base[i] {
+                self.flight_target(state, &td)
+            } else {
+                td.pos
+            };
+            if let Some(tr) = self.swing[i].as_mut() {
+                tr.end = end;
             }
         }
+    }
+
+    /// Touchdown target of a flight-phase swing in the base frame: the planned foothold seen
+    /// from the base position predicted at touchdown (ballistic: the measured horizontal
+    /// velocity holds in flight), in the heading frame, at the nominal leg length below the base.
+    /// The MPC plans the landing stance on the same foothold, so its lever arms are where the
+    /// feet land (keeping the lift-off lateral position instead put the feet up to 6 cm from
+    /// the MPC's footholds at 0.3 m/s and drove lateral speed up jump after jump).
+    fn flight_target(&self, state: &RobotState, td: &PlannedTouchdown) -> Vector3<f64> {
+        let dt = (td.time - state.t).max(0.0);
+        let base = state.base_position();
+        let pred = base.xy() + state.base_linear_velocity_world().xy() * dt;
+        let d = td.pos.xy() - pred;
+        let (sn, cs) = state.base_rpy().z.sin_cos();
+        Vector3::new(
+            cs * d.x + sn * d.y,
+            -sn * d.x + cs * d.y,
+            -(self.cfg.base_height - self.cfg.foothold.ground_z),
+        )
     }
 }
 
@@ -470,40 +512,22 @@ impl Controller for QuadrupedMpcExpert {
                         .next_switch(i, t)
                         .map(|s| s.time)
                         .unwrap_or(t + self.cfg.time_cap);
-                    let end = self.touchdowns[i]
-                        .iter()
-                        .find(|p| p.time > t)
-                        .map(|p| p.pos)
-                        .unwrap_or(state.foot_pos[i]);
+                    let next_td = self.touchdowns[i].iter().find(|p| p.time > t).copied();
+                    let end = next_td.map(|p| p.pos).unwrap_or(state.foot_pos[i]);
                     let h = self.scheduler.swing_height(t);
-                    // In a flight phase (no foot on the ground) the trunk's roll inertia is a
-                    // fraction of the legs' about the hips: moving the feet sideways relative to
-                    // the trunk rolls it (conservation of angular momentum). So flight swings
-                    // are planned in the base frame, keeping each foot's lateral position; the
-                    // fore-aft target is the foothold relative to the predicted base.
+                    // In a flight phase (no foot on the ground) the feet are moved relative to
+                    // the trunk: flight swings are planned in the base frame, which holds the
+                    // legs' pose against the trunk's rotation.
                     let flight = (0..nf).all(|j| !self.scheduler.in_stance(j, t));
                     self.swing_in_base[i] = flight;
                     let tr = if flight {
                         let rot = state.base_orientation();
-                        let base = state.base_position();
-                        let start_b = rot.inverse() * (state.foot_pos[i] - base);
-                        let (pred, yaw) = predict_base(
-                            &BaseMotion {
-                                pos: base,
-                                yaw: self.heading,
-                                vel: Vector3::zeros(),
-                            },
-                            &self.cmd_now,
-                            td - t,
-                        );
-                        let d = end.xy() - pred;
-                        let (sn, cs) = yaw.sin_cos();
-                        let end_b = Vector3::new(
-                            cs * d.x + sn * d.y,
-                            start_b.y,
-                            -(self.cfg.base_height - self.cfg.foothold.ground_z),
-                        );
-                        SwingTrajectory::new(start_b, end_b, t, td - t, h)
+                        let start_b = rot.inverse() * (state.foot_pos[i] - state.base_position());
+                        let end_b = match next_td {
+                            Some(p) => self.flight_target(state, &p),
+                            None => start_b,
+                        };
+                        SwingTrajectory::new(start_b, end_b, t, td - t, FLIGHT_SWING_APEX)
                     } else {
                         SwingTrajectory::new(state.foot_pos[i], end, t, td - t, h)
                     };

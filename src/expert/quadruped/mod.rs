@@ -3,6 +3,7 @@
 //! dependency; `whole_body`, `controller` and `grid` need the robot model and simulator.
 
 mod as_expert;
+pub mod centroidal;
 pub mod controller;
 pub mod foothold;
 pub mod grid;
@@ -11,6 +12,7 @@ pub mod planner;
 pub mod reference;
 pub mod srb_mpc;
 pub mod swing;
+pub mod switch_trials;
 pub mod whole_body;
 
 pub use controller::{ExpertConfig, ExpertError, MpcStats, QuadrupedMpcExpert};

@@ -8,7 +8,8 @@
 //! ```text
 //! Θ̇ = Rz(ψ_k)ᵀ ω,   ṗ = v,   ω̇ = I_w,k⁻¹ Σ_i r_ik × f_ik,   v̇ = Σ_i f_ik / m + g
 //! ```
-//! with `I_w,k = Rz(ψ_k) I_b Rz(ψ_k)ᵀ` and `r_ik` from the reference COM to the planned foot.
+//! with `I_w,k = Rz(ψ_k) I_b Rz(ψ_k)ᵀ` and `r_ik` from the reference COM at mid-knot to the
+//! planned foot.
 //! Because `g` never changes, it is folded into the affine term of the dynamics instead of being
 //! a decision variable, so the QP has 12 states per knot.
 //!
@@ -322,11 +323,16 @@ fn emit_a(
         let (s, c) = psi[k].sin_cos();
         let rz = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
         let iw_inv = rz * inertia_inv * rz.transpose();
-        let com = if k == 0 {
-            input.x0.pos
+        // Lever arms from the COM at the middle of the knot: the force is held over the knot
+        // while the COM moves on, and the start-of-knot COM gave a torque error of
+        // f · v dt / 2 that leaned the trunk into the direction of travel (trot roll offset
+        // ≈ −0.5 rad per m/s of lateral speed).
+        let (com, vel) = if k == 0 {
+            (input.x0.pos, input.x0.vel)
         } else {
-            input.reference[k - 1].pos
+            (input.reference[k - 1].pos, input.reference[k - 1].vel)
         };
+        let com = com + vel * (0.5 * dt);
         for (slot, &foot) in knot_feet[k].iter().enumerate() {
             let col = force_col[k] + 3 * slot;
             let r = input.foot_pos[k * nf + foot] - com;
