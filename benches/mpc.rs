@@ -326,6 +326,17 @@ fn main() {
         return grids(true);
     }
     let n = 2000;
+    let mut before = SrbMpcConfig::go2();
+    before.equilibrate = true;
+    before.iterative_refinement = true;
+    report(
+        "trot 20 Hz, equilibrate + refine",
+        run(before.clone(), 0.05, n, Gait::trot()),
+    );
+    report(
+        "jump 20 Hz, equilibrate + refine",
+        run(before, 0.05, n, Gait::jump()),
+    );
     report(
         "trot 20 Hz, tol 1e-4 (default)",
         run(SrbMpcConfig::go2(), 0.05, n, Gait::trot()),

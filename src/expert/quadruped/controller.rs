@@ -1,13 +1,14 @@
 //! `QuadrupedMpcExpert`: the Go2 expert as a `sim::Controller`.
 //!
-//! Every control tick (1 kHz): gait switches that are due are handed to the scheduler; at the
-//! replanning rate the contact plan (footholds of the upcoming touchdowns) and the MPC forces
-//! are recomputed; then each foot gets a stance force (the MPC force of the current knot) or a
-//! swing-spline target, and the whole-body layer turns those into joint torques.
+//! Every control tick (1 kHz) the expert's [`ContactPlanner`] ramps the command and applies due
+//! gait switches; at the replanning rate it replans the footholds of the upcoming touchdowns
+//! and publishes the contact plan, and the expert solves the MPC on that plan; then each foot
+//! gets a stance force (the MPC force of the current knot) or a swing-spline target, and the
+//! whole-body layer turns those into joint torques.
 
 use std::sync::Arc;
 
-use nalgebra::{Isometry3, Translation3, Vector2, Vector3};
+use nalgebra::{Vector2, Vector3};
 use thiserror::Error;
 
 use crate::gait::{horizon_schedule, ContactTimeline, Gait, GaitError, GaitScheduler};
@@ -18,10 +19,9 @@ use crate::robot::{
 use crate::sim::{Controller, RobotState};
 
 use super::centroidal::Centroidal;
-use super::foothold::{
-    plan_touchdowns, BaseMotion, FootholdConfig, PlannedTouchdown, VelocityCommand,
-};
+use super::foothold::{FootholdConfig, PlannedTouchdown, VelocityCommand};
 use super::plan::ContactPlan;
+use super::planner::ContactPlanner;
 use super::reference::{add_flight_arcs, reference_trajectory};
 use super::srb_mpc::{MpcError, MpcInput, SrbMpc, SrbMpcConfig, SrbState};
 use super::swing::{SwingSample, SwingTrajectory};
@@ -160,23 +160,17 @@ pub struct QuadrupedMpcExpert {
     model: Arc<RobotModel>,
     data: RobotData,
     cfg: ExpertConfig,
-    initial_gait: Gait,
-    scheduler: GaitScheduler,
-    pending: Vec<(f64, Gait)>,
-    cmd: VelocityCommand,
-    /// The command actually followed: `cmd` ramped at the acceleration limits.
-    cmd_now: VelocityCommand,
+    /// Gait schedule, command ramp, footholds and the published plan: the same planner a
+    /// policy uses in closed loop.
+    planner: ContactPlanner,
     /// Desired heading: integral of the followed yaw rate from the initial yaw.
     heading: f64,
     t_last: f64,
     mpc: SrbMpc,
     whole_body: WholeBody,
     com_offset_z: f64,
-    next_replan: f64,
     t_plan: f64,
     forces: Vec<Vector3<f64>>,
-    touchdowns: Vec<Vec<PlannedTouchdown>>,
-    plan: Option<ContactPlan>,
     swing: Vec<Option<SwingTrajectory>>,
     /// Whether each swing trajectory is planned in the base frame (flight phases).
     swing_in_base: Vec<bool>,
@@ -228,20 +222,13 @@ impl QuadrupedMpcExpert {
         let n = cfg.mpc.horizon;
         Ok(Self {
             com_offset_z: com.z - q[2],
-            scheduler: GaitScheduler::new(gait.clone(), 0.0, 0.0),
-            initial_gait: gait,
-            pending: Vec::new(),
-            cmd,
-            cmd_now: VelocityCommand::default(),
+            planner: ContactPlanner::new(cfg.clone(), gait, cmd, cfg.plan_switches),
             heading: 0.0,
             t_last: 0.0,
             mpc,
             whole_body,
-            next_replan: 0.0,
             t_plan: 0.0,
             forces: vec![Vector3::zeros(); n * nf],
-            touchdowns: vec![Vec::new(); nf],
-            plan: None,
             swing: vec![None; nf],
             swing_in_base: vec![false; nf],
             tasks: Vec::with_capacity(nf),
@@ -259,12 +246,12 @@ impl QuadrupedMpcExpert {
 
     /// Sets the commanded velocity (heading frame).
     pub fn set_command(&mut self, cmd: VelocityCommand) {
-        self.cmd = cmd;
+        self.planner.set_command(cmd);
     }
 
     /// The commanded velocity.
     pub fn command(&self) -> VelocityCommand {
-        self.cmd
+        self.planner.command()
     }
 
     /// Requests a gait switch at episode time `t` (applied by the scheduler's rule).
@@ -276,19 +263,23 @@ impl QuadrupedMpcExpert {
                 got: gait.n_feet(),
             }));
         }
-        self.pending.push((t, gait));
-        self.pending.sort_by(|a, b| a.0.total_cmp(&b.0));
+        self.planner.request_switch(t, gait);
         Ok(())
     }
 
     /// The latest published contact plan (after the first tick).
     pub fn plan(&self) -> Option<&ContactPlan> {
-        self.plan.as_ref()
+        self.planner.plan()
     }
 
     /// The gait scheduler.
     pub fn scheduler(&self) -> &GaitScheduler {
-        &self.scheduler
+        self.planner.scheduler()
+    }
+
+    /// The contact planner.
+    pub fn planner(&self) -> &ContactPlanner {
+        &self.planner
     }
 
     /// The configuration.
@@ -316,9 +307,10 @@ impl QuadrupedMpcExpert {
         }
     }
 
+    /// Solves the MPC for the planner's fresh plan and retargets the swing feet.
     fn replan(&mut self, state: &RobotState) {
         let t = state.t;
-        let flight_gait = has_flight_phase(self.scheduler.gait_at(t));
+        let flight_gait = has_flight_phase(self.planner.scheduler().gait_at(t));
         let scale = if flight_gait {
             FLIGHT_GAIT_INERTIA_SCALE
         } else {
@@ -358,37 +350,13 @@ impl QuadrupedMpcExpert {
             omega,
             vel: com_vel,
         };
-        let base_pos = state.base_position();
-        let base = BaseMotion {
-            pos: base_pos,
-            yaw: rpy.z,
-            vel: state.base_linear_velocity_world(),
-        };
-        let horizon_t = n as f64 * dt;
-        self.touchdowns = plan_touchdowns(
-            &cfg.foothold,
-            &self.scheduler,
-            &base,
-            &self.cmd_now,
-            t,
-            horizon_t,
-            cfg.time_cap,
-        );
-        let iso = Isometry3::from_parts(Translation3::from(base_pos), state.base_orientation());
-        self.plan = Some(ContactPlan::build(
-            &self.scheduler,
-            t,
-            cfg.plan_switches.max(1),
-            iso,
-            &state.foot_pos,
-            &self.touchdowns,
-            cfg.time_cap,
-        ));
-        let sched = horizon_schedule(&self.scheduler, t, n, dt);
+        let scheduler = self.planner.scheduler();
+        let touchdowns = self.planner.touchdowns();
+        let sched = horizon_schedule(scheduler, t, n, dt);
         for k in 0..n {
             let tk = t + (k as f64 + 0.5) * dt;
             for i in 0..nf {
-                let p = self.touchdowns[i]
+                let p = touchdowns[i]
                     .iter()
                     .rfind(|td| td.time <= tk)
                     .map(|td| td.pos)
@@ -398,14 +366,14 @@ impl QuadrupedMpcExpert {
         }
         reference_trajectory(
             &x0,
-            &self.cmd_now,
+            &self.planner.command_now(),
             cfg.base_height + self.com_offset_z,
             self.heading,
             n,
             dt,
             &mut self.reference,
         );
-        add_flight_arcs(&self.scheduler, t, dt, &mut self.reference);
+        add_flight_arcs(scheduler, t, dt, &mut self.reference);
         let input = MpcInput {
             x0,
             reference: &self.reference,
@@ -424,7 +392,7 @@ impl QuadrupedMpcExpert {
         }
         // retarget swing feet to the new footholds
         for i in 0..nf {
-            let Some(td) = self.touchdowns[i].first().copied() else {
+            let Some(td) = self.planner.touchdowns()[i].first().copied() else {
                 continue;
             };
             let end = if self.swing_in_base[i] {
@@ -460,11 +428,9 @@ impl QuadrupedMpcExpert {
 
 impl Controller for QuadrupedMpcExpert {
     fn reset(&mut self, state: &RobotState) {
-        self.scheduler = GaitScheduler::new(self.initial_gait.clone(), state.t, 0.0);
-        self.next_replan = state.t;
+        self.planner.reset(state.t);
         self.swing.iter_mut().for_each(|s| *s = None);
         self.heading = state.base_rpy().z;
-        self.cmd_now = VelocityCommand::default();
         self.t_last = state.t;
         self.started = true;
     }
@@ -476,49 +442,36 @@ impl Controller for QuadrupedMpcExpert {
         let t = state.t;
         let dt_tick = (t - self.t_last).max(0.0);
         self.t_last = t;
-        self.cmd_now = self.cmd_now.ramp_towards(
-            &self.cmd,
-            self.cfg.accel_limit,
-            self.cfg.yaw_accel_limit,
-            dt_tick,
-        );
-        self.heading += self.cmd_now.yaw_rate * dt_tick;
-        while self.pending.first().is_some_and(|(tr, _)| *tr <= t + 1e-9) {
-            let (tr, g) = self.pending.remove(0);
-            self.scheduler
-                .request_switch(tr.max(t), g)
-                .map_err(|e| e.to_string())?;
-        }
-        if t + 1e-9 >= self.next_replan {
+        let replanned = self.planner.update(state).map_err(|e| e.to_string())?;
+        self.heading += self.planner.command_now().yaw_rate * dt_tick;
+        if replanned {
             self.replan(state);
-            let period = 1.0 / self.cfg.replan_hz;
-            self.next_replan += period;
-            if self.next_replan <= t {
-                self.next_replan = t + period;
-            }
         }
         let nf = self.desc.foot_frames.len();
         let n = self.cfg.mpc.horizon;
         let k = (((t - self.t_plan) / self.cfg.mpc.dt).floor().max(0.0) as usize).min(n - 1);
         self.tasks.clear();
+        let scheduler = self.planner.scheduler();
         for i in 0..nf {
-            if self.scheduler.in_stance(i, t) {
+            if scheduler.in_stance(i, t) {
                 self.swing[i] = None;
                 self.tasks.push(FootTask::Stance(self.forces[k * nf + i]));
             } else {
                 if self.swing[i].is_none() {
-                    let td = self
-                        .scheduler
+                    let td = scheduler
                         .next_switch(i, t)
                         .map(|s| s.time)
                         .unwrap_or(t + self.cfg.time_cap);
-                    let next_td = self.touchdowns[i].iter().find(|p| p.time > t).copied();
+                    let next_td = self.planner.touchdowns()[i]
+                        .iter()
+                        .find(|p| p.time > t)
+                        .copied();
                     let end = next_td.map(|p| p.pos).unwrap_or(state.foot_pos[i]);
-                    let h = self.scheduler.swing_height(t);
+                    let h = scheduler.swing_height(t);
                     // In a flight phase (no foot on the ground) the feet are moved relative to
                     // the trunk: flight swings are planned in the base frame, which holds the
                     // legs' pose against the trunk's rotation.
-                    let flight = (0..nf).all(|j| !self.scheduler.in_stance(j, t));
+                    let flight = (0..nf).all(|j| !scheduler.in_stance(j, t));
                     self.swing_in_base[i] = flight;
                     let tr = if flight {
                         let rot = state.base_orientation();

@@ -173,12 +173,13 @@ impl GridSummary {
     /// A markdown table of the grid: one row per cell.
     pub fn to_markdown(&self) -> String {
         let mut s = format!(
-            "gait `{}`: {} cells, survival {:.0} %, mean |v error| {:.3} m/s, max {:.3} m/s\n\n| vx | vy | survived s | mean vx | mean vy | error | MPC median ms | MPC p99 ms |\n|---|---|---|---|---|---|---|---|\n",
+            "gait `{}`: {} cells, survival {:.0} %, mean |v error| {:.3} m/s, max {:.3} m/s, {} failed MPC solves\n\n| vx | vy | survived s | mean vx | mean vy | error | MPC median ms | MPC p99 ms |\n|---|---|---|---|---|---|---|---|\n",
             self.gait,
             self.cells,
             100.0 * self.survival_rate,
             self.mean_velocity_error,
-            self.max_velocity_error
+            self.max_velocity_error,
+            self.results.iter().map(|r| r.mpc.failures).sum::<usize>()
         );
         for r in &self.results {
             s += &format!(

@@ -1,5 +1,6 @@
-//! The contact planner on its own — gait scheduler plus foothold heuristic, no MPC — so that a
-//! policy running in closed loop gets its contact goal from exactly the planner the expert uses.
+//! The contact planner — gait scheduler, command ramp and foothold heuristic, no MPC. The
+//! expert owns one and solves its MPC on the planner's replans, and a policy running in closed
+//! loop gets its contact goal from a planner of its own: the same code, so the same plan.
 
 use nalgebra::{Isometry3, Translation3};
 
@@ -79,18 +80,42 @@ impl ContactPlanner {
         self.plan.as_ref()
     }
 
-    /// Advances to the state's time: applies due switches and replans when due.
-    pub fn update(&mut self, state: &RobotState) -> Result<(), GaitError> {
+    /// The commanded velocity.
+    pub fn command(&self) -> VelocityCommand {
+        self.cmd
+    }
+
+    /// The command as followed now (ramped at the acceleration limits).
+    pub fn command_now(&self) -> VelocityCommand {
+        self.cmd_now
+    }
+
+    /// Planned touchdowns per foot of the latest replan (in time order).
+    pub fn touchdowns(&self) -> &[Vec<PlannedTouchdown>] {
+        &self.touchdowns
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &ExpertConfig {
+        &self.cfg
+    }
+
+    /// Restarts the initial gait at time `t` from a command at rest (pending switches stay).
+    pub fn reset(&mut self, t: f64) {
+        self.scheduler = GaitScheduler::new(self.initial.clone(), t, 0.0);
+        self.next_replan = t;
+        self.cmd_now = VelocityCommand::default();
+        self.t_last = t;
+        self.started = true;
+    }
+
+    /// Advances to the state's time: ramps the command, applies due switches and replans when
+    /// due. Returns whether it replanned (the expert solves its MPC exactly then).
+    pub fn update(&mut self, state: &RobotState) -> Result<bool, GaitError> {
         let t = state.t;
         if !self.started {
-            self.scheduler = GaitScheduler::new(self.initial.clone(), t, 0.0);
-            self.next_replan = t;
-            self.cmd_now = VelocityCommand::default();
-            self.t_last = t;
-            self.started = true;
+            self.reset(t);
         }
-        // Follow the command exactly as the expert does (QuadrupedMpcExpert::act), so the
-        // footholds a policy is conditioned on are the ones the expert would plan.
         let dt_tick = (t - self.t_last).max(0.0);
         self.t_last = t;
         self.cmd_now = self.cmd_now.ramp_towards(
@@ -136,8 +161,9 @@ impl ContactPlanner {
             if self.next_replan <= t {
                 self.next_replan = t + period;
             }
+            return Ok(true);
         }
-        Ok(())
+        Ok(false)
     }
 
     /// Gait name and phase at `t`.

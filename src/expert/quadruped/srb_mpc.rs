@@ -106,6 +106,12 @@ pub struct SrbMpcConfig {
     pub tolerance: f64,
     /// clarabel iteration limit.
     pub max_iter: u32,
+    /// clarabel's Ruiz equilibration of the problem data. Off by default: on this QP it took
+    /// more interior-point iterations (5.6 vs 4.7 per trot solve), not fewer.
+    pub equilibrate: bool,
+    /// clarabel's iterative refinement of every KKT solve. Off by default: at the MPC's
+    /// 1e-4 tolerance it never changed the iteration count and cost ~30 % of the solve time.
+    pub iterative_refinement: bool,
 }
 
 impl SrbMpcConfig {
@@ -127,6 +133,8 @@ impl SrbMpcConfig {
             terminal_factor: 2.0,
             tolerance: 1e-4,
             max_iter: 60,
+            equilibrate: false,
+            iterative_refinement: false,
         }
     }
 
@@ -183,6 +191,8 @@ impl SrbMpcConfig {
             .tol_ktratio(t.max(1e-6))
             .max_iter(self.max_iter)
             .direct_solve_method("qdldl".to_string())
+            .equilibrate_enable(self.equilibrate)
+            .iterative_refinement_enable(self.iterative_refinement)
             .build()
             .unwrap_or_default()
     }

@@ -101,8 +101,10 @@ impl SwitchSummary {
                 r.mean_velocity[1],
             );
         }
+        let solves: usize = self.results.iter().map(|(_, r)| r.mpc.solves).sum();
+        let failures: usize = self.results.iter().map(|(_, r)| r.mpc.failures).sum();
         s += &format!(
-            "\nsurvived {}/{} trials\n",
+            "\nsurvived {}/{} trials ({failures} failed MPC solves of {solves})\n",
             self.survived(),
             self.results.len()
         );
