@@ -9,6 +9,8 @@
 //! `switch SEED N` for others) and prints their table and survival count; `switch-trace SEED`
 //! prints one trial's base attitude, height and contact flags every 10 ms.
 //!
+//! `MPC_TOL=1e-3` overrides the expert's clarabel tolerance in the closed-loop modes.
+//!
 //! Run: `cargo bench --bench mpc [-- grid|grid-ood|switch|switch-trace SEED]` or, sharing the
 //! release build, `cargo test --release --bench mpc [-- ...]`.
 
@@ -144,11 +146,22 @@ fn go2() -> std::sync::Arc<gaitlab::robot::RobotDescription> {
     std::sync::Arc::new(gaitlab::robot::RobotDescription::load(&dir).expect("robots/go2 loads"))
 }
 
+/// The expert's default configuration; `MPC_TOL=x` in the environment overrides the clarabel
+/// tolerance (to compare tolerances in closed loop).
+fn expert_config(
+    desc: &gaitlab::robot::RobotDescription,
+) -> gaitlab::expert::quadruped::ExpertConfig {
+    let mut cfg = gaitlab::expert::quadruped::ExpertConfig::for_robot(desc).expect("config");
+    if let Some(t) = std::env::var("MPC_TOL").ok().and_then(|v| v.parse().ok()) {
+        cfg.mpc.tolerance = t;
+    }
+    cfg
+}
+
 fn real_time_factor() {
     use gaitlab::expert::quadruped::grid::{run_expert_episode, ExpertEpisode};
-    use gaitlab::expert::quadruped::ExpertConfig;
     let desc = go2();
-    let cfg = ExpertConfig::for_robot(&desc).expect("config");
+    let cfg = expert_config(&desc);
     for gait in [Gait::trot(), Gait::jump()] {
         let ep = ExpertEpisode {
             gait: gait.clone(),
@@ -177,9 +190,8 @@ fn real_time_factor() {
 
 fn grids(ood: bool) {
     use gaitlab::expert::quadruped::grid::{linspace, run_grid};
-    use gaitlab::expert::quadruped::ExpertConfig;
     let desc = go2();
-    let cfg = ExpertConfig::for_robot(&desc).expect("config");
+    let cfg = expert_config(&desc);
     let (vx, vy) = if ood {
         (linspace(-0.1, 1.2, 14), linspace(-0.6, 0.6, 7))
     } else {
@@ -202,11 +214,10 @@ fn grids(ood: bool) {
 
 fn switch_trials(args: &[String]) {
     use gaitlab::expert::quadruped::switch_trials::{draw_trials, run_switch_trials};
-    use gaitlab::expert::quadruped::ExpertConfig;
     let seed = args.first().and_then(|a| a.parse().ok()).unwrap_or(7);
     let n = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(20);
     let desc = go2();
-    let cfg = ExpertConfig::for_robot(&desc).expect("config");
+    let cfg = expert_config(&desc);
     let trials = draw_trials(seed, n);
     let s = run_switch_trials(
         &desc,
@@ -222,7 +233,7 @@ fn switch_trials(args: &[String]) {
 
 fn switch_trace(args: &[String]) {
     use gaitlab::expert::quadruped::switch_trials::SwitchTrial;
-    use gaitlab::expert::quadruped::{ExpertConfig, QuadrupedMpcExpert};
+    use gaitlab::expert::quadruped::QuadrupedMpcExpert;
     use gaitlab::gait::ContactTimeline;
     use gaitlab::sim::{Controller, Simulator, TerminationLimits};
     let seed = args.first().and_then(|a| a.parse().ok()).unwrap_or(7);
@@ -256,7 +267,7 @@ fn switch_trace(args: &[String]) {
         }
     }
     let desc = go2();
-    let cfg = ExpertConfig::for_robot(&desc).expect("config");
+    let cfg = expert_config(&desc);
     let mut sim = Simulator::new(desc.clone(), gaitlab::sim::SimOptions::default()).expect("sim");
     let mut ex =
         QuadrupedMpcExpert::new(desc.clone(), cfg, ep.gait.clone(), ep.cmd).expect("expert");
@@ -326,29 +337,34 @@ fn main() {
         return grids(true);
     }
     let n = 2000;
+    // the settings of the previous session, for before/after ratios from one run
     let mut before = SrbMpcConfig::go2();
+    before.tolerance = 1e-4;
     before.equilibrate = true;
     before.iterative_refinement = true;
     report(
-        "trot 20 Hz, equilibrate + refine",
+        "trot 20 Hz, before (1e-4, eq + ref)",
         run(before.clone(), 0.05, n, Gait::trot()),
     );
     report(
-        "jump 20 Hz, equilibrate + refine",
+        "jump 20 Hz, before (1e-4, eq + ref)",
         run(before, 0.05, n, Gait::jump()),
     );
     report(
-        "trot 20 Hz, tol 1e-4 (default)",
+        "trot 20 Hz, default (tol 1e-3)",
         run(SrbMpcConfig::go2(), 0.05, n, Gait::trot()),
     );
     report(
-        "trot 50 Hz, tol 1e-4 (default)",
+        "trot 50 Hz, default (tol 1e-3)",
         run(SrbMpcConfig::go2(), 0.02, n, Gait::trot()),
     );
     report(
-        "jump 20 Hz, tol 1e-4 (default)",
+        "jump 20 Hz, default (tol 1e-3)",
         run(SrbMpcConfig::go2(), 0.05, n, Gait::jump()),
     );
+    let mut mid = SrbMpcConfig::go2();
+    mid.tolerance = 1e-4;
+    report("trot 20 Hz, tol 1e-4", run(mid, 0.05, n, Gait::trot()));
     let mut tight = SrbMpcConfig::go2();
     tight.tolerance = 1e-8;
     tight.max_iter = 200;
@@ -356,8 +372,5 @@ fn main() {
         "trot 20 Hz, tol 1e-8 (clarabel)",
         run(tight, 0.05, n, Gait::trot()),
     );
-    let mut loose = SrbMpcConfig::go2();
-    loose.tolerance = 1e-3;
-    report("trot 20 Hz, tol 1e-3", run(loose, 0.05, n, Gait::trot()));
     real_time_factor();
 }

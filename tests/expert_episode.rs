@@ -108,3 +108,32 @@ fn published_plan_matches_the_contact_goal_layout() {
     let stats = ex.mpc_stats();
     assert!(stats.solves >= 2 && stats.failures == 0, "{stats:?}");
 }
+
+#[test]
+fn trot_survives_a_lateral_push() {
+    // issue 4: trot at 0.5 m/s survives a 30 N lateral push of 0.1 s on the base
+    use gaitlab::sim::Push;
+    let desc = go2();
+    let cfg = ExpertConfig::for_robot(&desc).unwrap();
+    for fy in [30.0, -30.0] {
+        let ep = ExpertEpisode {
+            gait: Gait::trot(),
+            cmd: VelocityCommand {
+                vx: 0.5,
+                vy: 0.0,
+                yaw_rate: 0.0,
+            },
+            seconds: 3.0,
+            switches: Vec::new(),
+            pushes: vec![Push {
+                link: "base".into(),
+                start: 1.5,
+                duration: 0.1,
+                force: [0.0, fy, 0.0],
+            }],
+        };
+        let r = run_expert_episode(&desc, &cfg, &SimOptions::default(), &ep).unwrap();
+        assert!(r.survived, "push {fy} N: {r:?}");
+        assert!((r.mean_velocity[0] - 0.5).abs() < 0.1, "push {fy} N: {r:?}");
+    }
+}

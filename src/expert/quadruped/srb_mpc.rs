@@ -102,7 +102,9 @@ pub struct SrbMpcConfig {
     pub w_force: f64,
     /// Factor on the state weights of the last knot.
     pub terminal_factor: f64,
-    /// clarabel gap and feasibility tolerance.
+    /// clarabel gap and feasibility tolerance. 1e-3 by default: against 1e-4 it took 3.5
+    /// instead of 4.7 interior-point iterations per trot solve and left the issue-4 grids
+    /// unchanged (trot 0.024 vs 0.025 m/s, jump 0.034 vs 0.034 m/s mean velocity error).
     pub tolerance: f64,
     /// clarabel iteration limit.
     pub max_iter: u32,
@@ -131,7 +133,7 @@ impl SrbMpcConfig {
             w_vel: Vector3::new(20.0, 20.0, 5.0),
             w_force: 1e-4,
             terminal_factor: 2.0,
-            tolerance: 1e-4,
+            tolerance: 1e-3,
             max_iter: 60,
             equilibrate: false,
             iterative_refinement: false,
