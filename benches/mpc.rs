@@ -5,9 +5,14 @@
 //! Also: the real-time factor of a 10 s expert episode on one core, and with the argument
 //! `grid` the issue-4 velocity grids (7 × 7 over vx ∈ [-0.1, 0.5], vy ∈ [-0.3, 0.3], 10 s, trot
 //! and jump) as markdown tables; `grid-ood` runs the wider range (vx up to 1.2, |vy| up to 0.6).
+//! `switch` runs the 20 seeded trot → jump → trot trials of issue 4 (base seed 7;
+//! `switch SEED N` for others) and prints their table and survival count; `switch-trace SEED`
+//! prints one trial's base attitude, height and contact flags every 10 ms.
 //!
-//! Run: `cargo bench --bench mpc [-- grid|grid-ood]` or, sharing the release build,
-//! `cargo test --release --bench mpc [-- grid|grid-ood]`.
+//! `MPC_TOL=1e-3` overrides the expert's clarabel tolerance in the closed-loop modes.
+//!
+//! Run: `cargo bench --bench mpc [-- grid|grid-ood|switch|switch-trace SEED]` or, sharing the
+//! release build, `cargo test --release --bench mpc [-- ...]`.
 
 use std::time::Duration;
 
@@ -141,11 +146,22 @@ fn go2() -> std::sync::Arc<gaitlab::robot::RobotDescription> {
     std::sync::Arc::new(gaitlab::robot::RobotDescription::load(&dir).expect("robots/go2 loads"))
 }
 
+/// The expert's default configuration; `MPC_TOL=x` in the environment overrides the clarabel
+/// tolerance (to compare tolerances in closed loop).
+fn expert_config(
+    desc: &gaitlab::robot::RobotDescription,
+) -> gaitlab::expert::quadruped::ExpertConfig {
+    let mut cfg = gaitlab::expert::quadruped::ExpertConfig::for_robot(desc).expect("config");
+    if let Some(t) = std::env::var("MPC_TOL").ok().and_then(|v| v.parse().ok()) {
+        cfg.mpc.tolerance = t;
+    }
+    cfg
+}
+
 fn real_time_factor() {
     use gaitlab::expert::quadruped::grid::{run_expert_episode, ExpertEpisode};
-    use gaitlab::expert::quadruped::ExpertConfig;
     let desc = go2();
-    let cfg = ExpertConfig::for_robot(&desc).expect("config");
+    let cfg = expert_config(&desc);
     for gait in [Gait::trot(), Gait::jump()] {
         let ep = ExpertEpisode {
             gait: gait.clone(),
@@ -174,9 +190,8 @@ fn real_time_factor() {
 
 fn grids(ood: bool) {
     use gaitlab::expert::quadruped::grid::{linspace, run_grid};
-    use gaitlab::expert::quadruped::ExpertConfig;
     let desc = go2();
-    let cfg = ExpertConfig::for_robot(&desc).expect("config");
+    let cfg = expert_config(&desc);
     let (vx, vy) = if ood {
         (linspace(-0.1, 1.2, 14), linspace(-0.6, 0.6, 7))
     } else {
@@ -197,8 +212,124 @@ fn grids(ood: bool) {
     }
 }
 
+fn switch_trials(args: &[String]) {
+    use gaitlab::expert::quadruped::switch_trials::{draw_trials, run_switch_trials};
+    let seed = args.first().and_then(|a| a.parse().ok()).unwrap_or(7);
+    let n = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(20);
+    let desc = go2();
+    let cfg = expert_config(&desc);
+    let trials = draw_trials(seed, n);
+    let s = run_switch_trials(
+        &desc,
+        &cfg,
+        &gaitlab::sim::SimOptions::default(),
+        &trials,
+        10.0,
+    )
+    .expect("trials");
+    println!("trot -> jump -> trot, base seed {seed}, 10 s\n");
+    println!("{}", s.to_markdown());
+}
+
+fn switch_trace(args: &[String]) {
+    use gaitlab::expert::quadruped::switch_trials::SwitchTrial;
+    use gaitlab::expert::quadruped::QuadrupedMpcExpert;
+    use gaitlab::gait::ContactTimeline;
+    use gaitlab::sim::{Controller, Simulator, TerminationLimits};
+    let seed = args.first().and_then(|a| a.parse().ok()).unwrap_or(7);
+    let trial = SwitchTrial::draw(seed);
+    let mut ep = trial.episode(10.0);
+    // `switch-trace SEED VX VY [t:gait ...]` overrides the command and the switches
+    if let (Some(vx), Some(vy)) = (
+        args.get(1).and_then(|a| a.parse().ok()),
+        args.get(2).and_then(|a| a.parse().ok()),
+    ) {
+        ep.cmd.vx = vx;
+        ep.cmd.vy = vy;
+        ep.switches = args[3..]
+            .iter()
+            .filter_map(|a| a.split_once(':'))
+            .filter_map(|(t, g)| {
+                Some((
+                    t.parse().ok()?,
+                    gaitlab::expert::quadruped::planner::quadruped_gait(g, 4)?,
+                ))
+            })
+            .collect();
+        if let Some(g) = ep
+            .switches
+            .first()
+            .filter(|s| s.0 == 0.0)
+            .map(|s| s.1.clone())
+        {
+            ep.gait = g;
+            ep.switches.remove(0);
+        }
+    }
+    let desc = go2();
+    let cfg = expert_config(&desc);
+    let mut sim = Simulator::new(desc.clone(), gaitlab::sim::SimOptions::default()).expect("sim");
+    let mut ex =
+        QuadrupedMpcExpert::new(desc.clone(), cfg, ep.gait.clone(), ep.cmd).expect("expert");
+    for (t, g) in &ep.switches {
+        ex.schedule_switch(*t, g.clone()).expect("switch");
+    }
+    let limits = TerminationLimits::from_description(&desc);
+    println!(
+        "{:?} {:?}",
+        ep.cmd,
+        ep.switches
+            .iter()
+            .map(|s| (s.0, s.1.name.clone()))
+            .collect::<Vec<_>>()
+    );
+    println!("t gait sched contact roll pitch z vx vy wx wy");
+    let mut cmd = vec![0.0; desc.model.n_joints()];
+    ex.reset(sim.state());
+    let steps = (ep.seconds / desc.control_dt).round() as usize;
+    for k in 0..steps {
+        let st = sim.state();
+        let t = st.t;
+        if k % 10 == 0 {
+            let rpy = st.base_rpy();
+            let v = st.base_linear_velocity_world();
+            let w = st.base_angular_velocity_world();
+            let flags = |f: &dyn Fn(usize) -> bool| {
+                (0..4)
+                    .map(|i| if f(i) { '1' } else { '0' })
+                    .collect::<String>()
+            };
+            println!(
+                "{t:.3} {} {} {} {:+.3} {:+.3} {:.3} {:+.3} {:+.3} {:+.2} {:+.2}",
+                ex.scheduler().gait_at(t).name,
+                flags(&|i| ex.scheduler().in_stance(i, t)),
+                flags(&|i| st.contact[i]),
+                rpy.x,
+                rpy.y,
+                st.q[2],
+                v.x,
+                v.y,
+                w.x,
+                w.y
+            );
+        }
+        ex.act(sim.state(), &mut cmd).expect("act");
+        sim.step(&cmd).expect("step");
+        if let Some(r) = limits.check(sim.state()) {
+            println!("terminated at {:.3}: {}", sim.state().t, r.as_str());
+            break;
+        }
+    }
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
+    if let Some(i) = args.iter().position(|a| a == "switch") {
+        return switch_trials(&args[i + 1..]);
+    }
+    if let Some(i) = args.iter().position(|a| a == "switch-trace") {
+        return switch_trace(&args[i + 1..]);
+    }
     if args.iter().any(|a| a == "grid") {
         return grids(false);
     }
@@ -206,18 +337,34 @@ fn main() {
         return grids(true);
     }
     let n = 2000;
+    // the settings of the previous session, for before/after ratios from one run
+    let mut before = SrbMpcConfig::go2();
+    before.tolerance = 1e-4;
+    before.equilibrate = true;
+    before.iterative_refinement = true;
     report(
-        "trot 20 Hz, tol 1e-4 (default)",
+        "trot 20 Hz, before (1e-4, eq + ref)",
+        run(before.clone(), 0.05, n, Gait::trot()),
+    );
+    report(
+        "jump 20 Hz, before (1e-4, eq + ref)",
+        run(before, 0.05, n, Gait::jump()),
+    );
+    report(
+        "trot 20 Hz, default (tol 1e-3)",
         run(SrbMpcConfig::go2(), 0.05, n, Gait::trot()),
     );
     report(
-        "trot 50 Hz, tol 1e-4 (default)",
+        "trot 50 Hz, default (tol 1e-3)",
         run(SrbMpcConfig::go2(), 0.02, n, Gait::trot()),
     );
     report(
-        "jump 20 Hz, tol 1e-4 (default)",
+        "jump 20 Hz, default (tol 1e-3)",
         run(SrbMpcConfig::go2(), 0.05, n, Gait::jump()),
     );
+    let mut mid = SrbMpcConfig::go2();
+    mid.tolerance = 1e-4;
+    report("trot 20 Hz, tol 1e-4", run(mid, 0.05, n, Gait::trot()));
     let mut tight = SrbMpcConfig::go2();
     tight.tolerance = 1e-8;
     tight.max_iter = 200;
@@ -225,8 +372,5 @@ fn main() {
         "trot 20 Hz, tol 1e-8 (clarabel)",
         run(tight, 0.05, n, Gait::trot()),
     );
-    let mut loose = SrbMpcConfig::go2();
-    loose.tolerance = 1e-3;
-    report("trot 20 Hz, tol 1e-3", run(loose, 0.05, n, Gait::trot()));
     real_time_factor();
 }

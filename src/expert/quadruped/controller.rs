@@ -1,13 +1,14 @@
 //! `QuadrupedMpcExpert`: the Go2 expert as a `sim::Controller`.
 //!
-//! Every control tick (1 kHz): gait switches that are due are handed to the scheduler; at the
-//! replanning rate the contact plan (footholds of the upcoming touchdowns) and the MPC forces
-//! are recomputed; then each foot gets a stance force (the MPC force of the current knot) or a
-//! swing-spline target, and the whole-body layer turns those into joint torques.
+//! Every control tick (1 kHz) the expert's [`ContactPlanner`] ramps the command and applies due
+//! gait switches; at the replanning rate it replans the footholds of the upcoming touchdowns
+//! and publishes the contact plan, and the expert solves the MPC on that plan; then each foot
+//! gets a stance force (the MPC force of the current knot) or a swing-spline target, and the
+//! whole-body layer turns those into joint torques.
 
 use std::sync::Arc;
 
-use nalgebra::{Isometry3, Translation3, Vector2, Vector3};
+use nalgebra::{Vector2, Vector3};
 use thiserror::Error;
 
 use crate::gait::{horizon_schedule, ContactTimeline, Gait, GaitError, GaitScheduler};
@@ -17,11 +18,11 @@ use crate::robot::{
 };
 use crate::sim::{Controller, RobotState};
 
-use super::foothold::{
-    plan_touchdowns, predict_base, BaseMotion, FootholdConfig, PlannedTouchdown, VelocityCommand,
-};
+use super::centroidal::Centroidal;
+use super::foothold::{FootholdConfig, PlannedTouchdown, VelocityCommand};
 use super::plan::ContactPlan;
-use super::reference::reference_trajectory;
+use super::planner::ContactPlanner;
+use super::reference::{add_flight_arcs, reference_trajectory};
 use super::srb_mpc::{MpcError, MpcInput, SrbMpc, SrbMpcConfig, SrbState};
 use super::swing::{SwingSample, SwingTrajectory};
 use super::whole_body::{FootTask, WholeBody, WholeBodyGains};
@@ -132,6 +133,12 @@ fn has_flight_phase(gait: &Gait) -> bool {
     (0..200).any(|k| (0..gait.n_feet()).all(|i| !gait.in_stance(i, k as f64 / 200.0)))
 }
 
+/// Apex of flight-phase swings above the higher end point, in the base frame (m). The ground
+/// falls away by itself in a jump; lifting the feet further only swings the legs, and the
+/// legs' pitch and roll momentum turns the trunk in the air (0.055 m pitched it 0.14 rad per
+/// flight, nose up, at zero speed).
+pub const FLIGHT_SWING_APEX: f64 = 0.0;
+
 /// MPC solve-time statistics of an expert run.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct MpcStats {
@@ -153,23 +160,17 @@ pub struct QuadrupedMpcExpert {
     model: Arc<RobotModel>,
     data: RobotData,
     cfg: ExpertConfig,
-    initial_gait: Gait,
-    scheduler: GaitScheduler,
-    pending: Vec<(f64, Gait)>,
-    cmd: VelocityCommand,
-    /// The command actually followed: `cmd` ramped at the acceleration limits.
-    cmd_now: VelocityCommand,
+    /// Gait schedule, command ramp, footholds and the published plan: the same planner a
+    /// policy uses in closed loop.
+    planner: ContactPlanner,
     /// Desired heading: integral of the followed yaw rate from the initial yaw.
     heading: f64,
     t_last: f64,
     mpc: SrbMpc,
     whole_body: WholeBody,
     com_offset_z: f64,
-    next_replan: f64,
     t_plan: f64,
     forces: Vec<Vector3<f64>>,
-    touchdowns: Vec<Vec<PlannedTouchdown>>,
-    plan: Option<ContactPlan>,
     swing: Vec<Option<SwingTrajectory>>,
     /// Whether each swing trajectory is planned in the base frame (flight phases).
     swing_in_base: Vec<bool>,
@@ -221,20 +222,13 @@ impl QuadrupedMpcExpert {
         let n = cfg.mpc.horizon;
         Ok(Self {
             com_offset_z: com.z - q[2],
-            scheduler: GaitScheduler::new(gait.clone(), 0.0, 0.0),
-            initial_gait: gait,
-            pending: Vec::new(),
-            cmd,
-            cmd_now: VelocityCommand::default(),
+            planner: ContactPlanner::new(cfg.clone(), gait, cmd, cfg.plan_switches),
             heading: 0.0,
             t_last: 0.0,
             mpc,
             whole_body,
-            next_replan: 0.0,
             t_plan: 0.0,
             forces: vec![Vector3::zeros(); n * nf],
-            touchdowns: vec![Vec::new(); nf],
-            plan: None,
             swing: vec![None; nf],
             swing_in_base: vec![false; nf],
             tasks: Vec::with_capacity(nf),
@@ -252,12 +246,12 @@ impl QuadrupedMpcExpert {
 
     /// Sets the commanded velocity (heading frame).
     pub fn set_command(&mut self, cmd: VelocityCommand) {
-        self.cmd = cmd;
+        self.planner.set_command(cmd);
     }
 
     /// The commanded velocity.
     pub fn command(&self) -> VelocityCommand {
-        self.cmd
+        self.planner.command()
     }
 
     /// Requests a gait switch at episode time `t` (applied by the scheduler's rule).
@@ -269,19 +263,23 @@ impl QuadrupedMpcExpert {
                 got: gait.n_feet(),
             }));
         }
-        self.pending.push((t, gait));
-        self.pending.sort_by(|a, b| a.0.total_cmp(&b.0));
+        self.planner.request_switch(t, gait);
         Ok(())
     }
 
     /// The latest published contact plan (after the first tick).
     pub fn plan(&self) -> Option<&ContactPlan> {
-        self.plan.as_ref()
+        self.planner.plan()
     }
 
     /// The gait scheduler.
     pub fn scheduler(&self) -> &GaitScheduler {
-        &self.scheduler
+        self.planner.scheduler()
+    }
+
+    /// The contact planner.
+    pub fn planner(&self) -> &ContactPlanner {
+        &self.planner
     }
 
     /// The configuration.
@@ -309,9 +307,11 @@ impl QuadrupedMpcExpert {
         }
     }
 
+    /// Solves the MPC for the planner's fresh plan and retargets the swing feet.
     fn replan(&mut self, state: &RobotState) {
         let t = state.t;
-        let scale = if has_flight_phase(self.scheduler.gait_at(t)) {
+        let flight_gait = has_flight_phase(self.planner.scheduler().gait_at(t));
+        let scale = if flight_gait {
             FLIGHT_GAIT_INERTIA_SCALE
         } else {
             TRUNK_INERTIA_SCALE
@@ -335,43 +335,28 @@ impl QuadrupedMpcExpert {
             .rem_euclid(2.0 * std::f64::consts::PI)
             - std::f64::consts::PI;
         rpy.z = self.heading + dyaw;
+        // In a gait with flight phases the MPC's angular velocity is the locked one, I_c⁻¹ L:
+        // at lift-off the legs still move fast relative to the trunk, and their momentum turns
+        // the trunk once they settle in the air; the trunk's own rate hid that from the MPC
+        // (0.5 rad/s of nose-up pitch per flight at zero speed).
+        let omega = if flight_gait {
+            Centroidal::compute(&self.model, &mut self.data, &state.q, &state.v).locked_omega
+        } else {
+            state.base_angular_velocity_world()
+        };
         let x0 = SrbState {
             rpy,
             pos: com,
-            omega: state.base_angular_velocity_world(),
+            omega,
             vel: com_vel,
         };
-        let base_pos = state.base_position();
-        let base = BaseMotion {
-            pos: base_pos,
-            yaw: rpy.z,
-            vel: state.base_linear_velocity_world(),
-        };
-        let horizon_t = n as f64 * dt;
-        self.touchdowns = plan_touchdowns(
-            &cfg.foothold,
-            &self.scheduler,
-            &base,
-            &self.cmd_now,
-            t,
-            horizon_t,
-            cfg.time_cap,
-        );
-        let iso = Isometry3::from_parts(Translation3::from(base_pos), state.base_orientation());
-        self.plan = Some(ContactPlan::build(
-            &self.scheduler,
-            t,
-            cfg.plan_switches.max(1),
-            iso,
-            &state.foot_pos,
-            &self.touchdowns,
-            cfg.time_cap,
-        ));
-        let sched = horizon_schedule(&self.scheduler, t, n, dt);
+        let scheduler = self.planner.scheduler();
+        let touchdowns = self.planner.touchdowns();
+        let sched = horizon_schedule(scheduler, t, n, dt);
         for k in 0..n {
             let tk = t + (k as f64 + 0.5) * dt;
             for i in 0..nf {
-                let p = self.touchdowns[i]
+                let p = touchdowns[i]
                     .iter()
                     .rfind(|td| td.time <= tk)
                     .map(|td| td.pos)
@@ -381,13 +366,14 @@ impl QuadrupedMpcExpert {
         }
         reference_trajectory(
             &x0,
-            &self.cmd_now,
+            &self.planner.command_now(),
             cfg.base_height + self.com_offset_z,
             self.heading,
             n,
             dt,
             &mut self.reference,
         );
+        add_flight_arcs(scheduler, t, dt, &mut self.reference);
         let input = MpcInput {
             x0,
             reference: &self.reference,
@@ -406,23 +392,45 @@ impl QuadrupedMpcExpert {
         }
         // retarget swing feet to the new footholds
         for i in 0..nf {
-            if self.swing_in_base[i] {
+            let Some(td) = self.planner.touchdowns()[i].first().copied() else {
                 continue;
-            }
-            if let (Some(tr), Some(td)) = (self.swing[i].as_mut(), self.touchdowns[i].first()) {
-                tr.end = td.pos;
+            };
+            let end = if self.swing_in_base[i] {
+                self.flight_target(state, &td)
+            } else {
+                td.pos
+            };
+            if let Some(tr) = self.swing[i].as_mut() {
+                tr.end = end;
             }
         }
+    }
+
+    /// Touchdown target of a flight-phase swing in the base frame: the planned foothold seen
+    /// from the base position predicted at touchdown (ballistic: the measured horizontal
+    /// velocity holds in flight), in the heading frame, at the nominal leg length below the base.
+    /// The MPC plans the landing stance on the same foothold, so its lever arms are where the
+    /// feet land (keeping the lift-off lateral position instead put the feet up to 6 cm from
+    /// the MPC's footholds at 0.3 m/s and drove lateral speed up jump after jump).
+    fn flight_target(&self, state: &RobotState, td: &PlannedTouchdown) -> Vector3<f64> {
+        let dt = (td.time - state.t).max(0.0);
+        let base = state.base_position();
+        let pred = base.xy() + state.base_linear_velocity_world().xy() * dt;
+        let d = td.pos.xy() - pred;
+        let (sn, cs) = state.base_rpy().z.sin_cos();
+        Vector3::new(
+            cs * d.x + sn * d.y,
+            -sn * d.x + cs * d.y,
+            -(self.cfg.base_height - self.cfg.foothold.ground_z),
+        )
     }
 }
 
 impl Controller for QuadrupedMpcExpert {
     fn reset(&mut self, state: &RobotState) {
-        self.scheduler = GaitScheduler::new(self.initial_gait.clone(), state.t, 0.0);
-        self.next_replan = state.t;
+        self.planner.reset(state.t);
         self.swing.iter_mut().for_each(|s| *s = None);
         self.heading = state.base_rpy().z;
-        self.cmd_now = VelocityCommand::default();
         self.t_last = state.t;
         self.started = true;
     }
@@ -434,76 +442,45 @@ impl Controller for QuadrupedMpcExpert {
         let t = state.t;
         let dt_tick = (t - self.t_last).max(0.0);
         self.t_last = t;
-        self.cmd_now = self.cmd_now.ramp_towards(
-            &self.cmd,
-            self.cfg.accel_limit,
-            self.cfg.yaw_accel_limit,
-            dt_tick,
-        );
-        self.heading += self.cmd_now.yaw_rate * dt_tick;
-        while self.pending.first().is_some_and(|(tr, _)| *tr <= t + 1e-9) {
-            let (tr, g) = self.pending.remove(0);
-            self.scheduler
-                .request_switch(tr.max(t), g)
-                .map_err(|e| e.to_string())?;
-        }
-        if t + 1e-9 >= self.next_replan {
+        let replanned = self.planner.update(state).map_err(|e| e.to_string())?;
+        self.heading += self.planner.command_now().yaw_rate * dt_tick;
+        if replanned {
             self.replan(state);
-            let period = 1.0 / self.cfg.replan_hz;
-            self.next_replan += period;
-            if self.next_replan <= t {
-                self.next_replan = t + period;
-            }
         }
         let nf = self.desc.foot_frames.len();
         let n = self.cfg.mpc.horizon;
         let k = (((t - self.t_plan) / self.cfg.mpc.dt).floor().max(0.0) as usize).min(n - 1);
         self.tasks.clear();
+        let scheduler = self.planner.scheduler();
         for i in 0..nf {
-            if self.scheduler.in_stance(i, t) {
+            if scheduler.in_stance(i, t) {
                 self.swing[i] = None;
                 self.tasks.push(FootTask::Stance(self.forces[k * nf + i]));
             } else {
                 if self.swing[i].is_none() {
-                    let td = self
-                        .scheduler
+                    let td = scheduler
                         .next_switch(i, t)
                         .map(|s| s.time)
                         .unwrap_or(t + self.cfg.time_cap);
-                    let end = self.touchdowns[i]
+                    let next_td = self.planner.touchdowns()[i]
                         .iter()
                         .find(|p| p.time > t)
-                        .map(|p| p.pos)
-                        .unwrap_or(state.foot_pos[i]);
-                    let h = self.scheduler.swing_height(t);
-                    // In a flight phase (no foot on the ground) the trunk's roll inertia is a
-                    // fraction of the legs' about the hips: moving the feet sideways relative to
-                    // the trunk rolls it (conservation of angular momentum). So flight swings
-                    // are planned in the base frame, keeping each foot's lateral position; the
-                    // fore-aft target is the foothold relative to the predicted base.
-                    let flight = (0..nf).all(|j| !self.scheduler.in_stance(j, t));
+                        .copied();
+                    let end = next_td.map(|p| p.pos).unwrap_or(state.foot_pos[i]);
+                    let h = scheduler.swing_height(t);
+                    // In a flight phase (no foot on the ground) the feet are moved relative to
+                    // the trunk: flight swings are planned in the base frame, which holds the
+                    // legs' pose against the trunk's rotation.
+                    let flight = (0..nf).all(|j| !scheduler.in_stance(j, t));
                     self.swing_in_base[i] = flight;
                     let tr = if flight {
                         let rot = state.base_orientation();
-                        let base = state.base_position();
-                        let start_b = rot.inverse() * (state.foot_pos[i] - base);
-                        let (pred, yaw) = predict_base(
-                            &BaseMotion {
-                                pos: base,
-                                yaw: self.heading,
-                                vel: Vector3::zeros(),
-                            },
-                            &self.cmd_now,
-                            td - t,
-                        );
-                        let d = end.xy() - pred;
-                        let (sn, cs) = yaw.sin_cos();
-                        let end_b = Vector3::new(
-                            cs * d.x + sn * d.y,
-                            start_b.y,
-                            -(self.cfg.base_height - self.cfg.foothold.ground_z),
-                        );
-                        SwingTrajectory::new(start_b, end_b, t, td - t, h)
+                        let start_b = rot.inverse() * (state.foot_pos[i] - state.base_position());
+                        let end_b = match next_td {
+                            Some(p) => self.flight_target(state, &p),
+                            None => start_b,
+                        };
+                        SwingTrajectory::new(start_b, end_b, t, td - t, FLIGHT_SWING_APEX)
                     } else {
                         SwingTrajectory::new(state.foot_pos[i], end, t, td - t, h)
                     };

@@ -8,7 +8,8 @@
 //! ```text
 //! Θ̇ = Rz(ψ_k)ᵀ ω,   ṗ = v,   ω̇ = I_w,k⁻¹ Σ_i r_ik × f_ik,   v̇ = Σ_i f_ik / m + g
 //! ```
-//! with `I_w,k = Rz(ψ_k) I_b Rz(ψ_k)ᵀ` and `r_ik` from the reference COM to the planned foot.
+//! with `I_w,k = Rz(ψ_k) I_b Rz(ψ_k)ᵀ` and `r_ik` from the reference COM at mid-knot to the
+//! planned foot.
 //! Because `g` never changes, it is folded into the affine term of the dynamics instead of being
 //! a decision variable, so the QP has 12 states per knot.
 //!
@@ -101,10 +102,18 @@ pub struct SrbMpcConfig {
     pub w_force: f64,
     /// Factor on the state weights of the last knot.
     pub terminal_factor: f64,
-    /// clarabel gap and feasibility tolerance.
+    /// clarabel gap and feasibility tolerance. 1e-3 by default: against 1e-4 it took 3.5
+    /// instead of 4.7 interior-point iterations per trot solve and left the issue-4 grids
+    /// unchanged (trot 0.024 vs 0.025 m/s, jump 0.034 vs 0.034 m/s mean velocity error).
     pub tolerance: f64,
     /// clarabel iteration limit.
     pub max_iter: u32,
+    /// clarabel's Ruiz equilibration of the problem data. Off by default: on this QP it took
+    /// more interior-point iterations (5.6 vs 4.7 per trot solve), not fewer.
+    pub equilibrate: bool,
+    /// clarabel's iterative refinement of every KKT solve. Off by default: at the MPC's
+    /// 1e-4 tolerance it never changed the iteration count and cost ~30 % of the solve time.
+    pub iterative_refinement: bool,
 }
 
 impl SrbMpcConfig {
@@ -124,8 +133,10 @@ impl SrbMpcConfig {
             w_vel: Vector3::new(20.0, 20.0, 5.0),
             w_force: 1e-4,
             terminal_factor: 2.0,
-            tolerance: 1e-4,
+            tolerance: 1e-3,
             max_iter: 60,
+            equilibrate: false,
+            iterative_refinement: false,
         }
     }
 
@@ -182,6 +193,8 @@ impl SrbMpcConfig {
             .tol_ktratio(t.max(1e-6))
             .max_iter(self.max_iter)
             .direct_solve_method("qdldl".to_string())
+            .equilibrate_enable(self.equilibrate)
+            .iterative_refinement_enable(self.iterative_refinement)
             .build()
             .unwrap_or_default()
     }
@@ -322,11 +335,16 @@ fn emit_a(
         let (s, c) = psi[k].sin_cos();
         let rz = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
         let iw_inv = rz * inertia_inv * rz.transpose();
-        let com = if k == 0 {
-            input.x0.pos
+        // Lever arms from the COM at the middle of the knot: the force is held over the knot
+        // while the COM moves on, and the start-of-knot COM gave a torque error of
+        // f · v dt / 2 that leaned the trunk into the direction of travel (trot roll offset
+        // ≈ −0.5 rad per m/s of lateral speed).
+        let (com, vel) = if k == 0 {
+            (input.x0.pos, input.x0.vel)
         } else {
-            input.reference[k - 1].pos
+            (input.reference[k - 1].pos, input.reference[k - 1].vel)
         };
+        let com = com + vel * (0.5 * dt);
         for (slot, &foot) in knot_feet[k].iter().enumerate() {
             let col = force_col[k] + 3 * slot;
             let r = input.foot_pos[k * nf + foot] - com;
