@@ -67,3 +67,39 @@ impl Centroidal {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::{center_of_mass_velocity, RobotDescription};
+    use nalgebra::UnitQuaternion;
+
+    #[test]
+    fn a_rigidly_turning_robot_has_the_trunk_rate_as_locked_rate() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/go2");
+        let desc = RobotDescription::load(&dir).unwrap();
+        let model = &desc.model;
+        let mut data = model.new_data();
+        let mut q = desc.nominal_q();
+        let rot = UnitQuaternion::from_euler_angles(0.1, -0.2, 0.7);
+        q.fixed_rows_mut::<4>(3).copy_from(&rot.as_ref().coords);
+        let mut v = DVector::zeros(model.nv());
+        let w_local = Vector3::new(0.3, -0.5, 0.2);
+        v.fixed_rows_mut::<3>(0)
+            .copy_from(&Vector3::new(0.4, 0.1, -0.2));
+        v.fixed_rows_mut::<3>(3).copy_from(&w_local);
+        let c = Centroidal::compute(model, &mut data, &q, &v);
+        assert!(
+            (c.locked_omega - rot * w_local).norm() < 1e-9,
+            "{}",
+            c.locked_omega
+        );
+        let cv = center_of_mass_velocity(model, &mut data, &q, &v);
+        assert!((c.com_vel - cv).norm() < 1e-12);
+        // joints moving with the trunk at rest: momentum, and a locked rate, appear
+        v.fill(0.0);
+        v[model.joint_v_offset() + 1] = 2.0; // FL thigh
+        let c = Centroidal::compute(model, &mut data, &q, &v);
+        assert!(c.momentum.norm() > 1e-3 && c.locked_omega.norm() > 1e-3);
+    }
+}
