@@ -259,7 +259,7 @@ fn switch_trace(args: &[String]) {
         if let Some(g) = ep
             .switches
             .first()
-            .filter(|s| s.0 == 0.0)
+            .filter(|s| s.0 <= 0.0)
             .map(|s| s.1.clone())
         {
             ep.gait = g;

@@ -110,6 +110,8 @@ mod tests {
             &mut r2,
         );
         add_flight_arcs(&trot, 0.0, 0.05, &mut r2);
-        assert!(r2.iter().all(|x| x.pos.z == 0.3 && x.vel.z == 0.0));
+        assert!(r2
+            .iter()
+            .all(|x| (x.pos.z - 0.3).abs() < 1e-12 && x.vel.z.abs() < 1e-12));
     }
 }
