@@ -168,6 +168,8 @@ pub struct QuadrupedMpcExpert {
     swing: Vec<Option<SwingTrajectory>>,
     /// Whether each swing trajectory is planned in the base frame (flight phases).
     swing_in_base: Vec<bool>,
+    /// Whole-body gains of the running gait (as of the last replan).
+    gains: WholeBodyGains,
     tasks: Vec<FootTask>,
     reference: Vec<SrbState>,
     knot_feet: Vec<Vector3<f64>>,
@@ -225,6 +227,7 @@ impl QuadrupedMpcExpert {
             forces: vec![Vector3::zeros(); n * nf],
             swing: vec![None; nf],
             swing_in_base: vec![false; nf],
+            gains: cfg.gains.clone(),
             tasks: Vec::with_capacity(nf),
             reference: Vec::with_capacity(n),
             knot_feet: vec![Vector3::zeros(); n * nf],
@@ -305,6 +308,10 @@ impl QuadrupedMpcExpert {
     fn replan(&mut self, state: &RobotState) {
         let t = state.t;
         let flight_gait = has_flight_phase(self.planner.scheduler().gait_at(t));
+        self.gains = self.cfg.gains.clone();
+        if flight_gait {
+            self.gains.stance_joint_damping = self.cfg.gains.joint_damping;
+        }
         let scale = if flight_gait {
             FLIGHT_GAIT_INERTIA_SCALE
         } else {
@@ -508,7 +515,7 @@ impl Controller for QuadrupedMpcExpert {
             &state.q,
             &state.v,
             &self.tasks,
-            &self.cfg.gains,
+            &self.gains,
             command,
         );
         Ok(())

@@ -9,7 +9,8 @@
 //! - swing: `τ = J_legᵀ (K_p (p* − p) + K_d (v* − v)) + M_leg J_leg⁻¹ (a* − J̇v) + h_leg`,
 //!   a Cartesian PD around the spline plus its acceleration feed-forward through the leg's
 //!   mass matrix block (damped inverse near singular legs).
-//! - everywhere: joint damping `−d q̇`, then clamping to the torque limits.
+//! - everywhere: joint damping `−d q̇` (its own gain for stance legs), then clamping to the
+//!   torque limits.
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
@@ -32,8 +33,13 @@ pub struct WholeBodyGains {
     pub flight_swing_kp: Vector3<f64>,
     /// Cartesian damping for swings in a flight phase (N s/m).
     pub flight_swing_kd: Vector3<f64>,
-    /// Joint damping (N m s/rad) on every joint.
+    /// Joint damping (N m s/rad) on the joints of swing legs.
     pub joint_damping: f64,
+    /// Joint damping (N m s/rad) on the joints of stance legs. Damping there is a force the
+    /// MPC did not plan: as the trunk moves over a stance foot its joints turn, and 0.2 N m s/rad
+    /// dragged a trot 8 % short of its lateral command (grid mean error 0.024 → 0.018 m/s
+    /// without). The expert keeps it in gaits with flight phases, whose landings it steadies.
+    pub stance_joint_damping: f64,
     /// Use the spline acceleration feed-forward in swing.
     pub swing_feedforward: bool,
 }
@@ -46,6 +52,7 @@ impl Default for WholeBodyGains {
             flight_swing_kp: Vector3::new(300.0, 300.0, 300.0),
             flight_swing_kd: Vector3::new(10.4, 10.4, 10.4),
             joint_damping: 0.2,
+            stance_joint_damping: 0.0,
             swing_feedforward: true,
         }
     }
@@ -150,7 +157,12 @@ impl WholeBody {
             self.foot_pos[i] = p;
             self.foot_vel[i] = vel;
             let force = match task {
-                FootTask::Stance(f) => -f,
+                FootTask::Stance(f) => {
+                    for &d in dofs {
+                        tau[d - v0] += (gains.joint_damping - gains.stance_joint_damping) * v[d];
+                    }
+                    -f
+                }
                 FootTask::Swing(s) | FootTask::FlightSwing(s) => {
                     let (kp, kd) = match task {
                         FootTask::FlightSwing(_) => {
