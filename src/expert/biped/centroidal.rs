@@ -7,9 +7,10 @@ use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use crate::robot::GRAVITY;
 
 /// Gains of the centroidal controller. UPSTREAM.md lists μ 1, kc [0,0,200], dc [0,0,20],
-/// kb [30,5,0], db [40,20,0]; kc/dc/μ are kept, but the attitude gains act here on our trunk
-/// inertia (0.006/0.019 kg·m²) at 1 kHz, where db = 40 is unstable, so kb [40,20,0] and
-/// near-critical db [1.5,1.2,0] are used (kb roll 40: fewer lateral falls in the grid).
+/// kb [30,5,0], db [40,20,0]; kc/dc/μ/kb are kept, but db acts here on our trunk inertia
+/// (0.006/0.019 kg·m²) at 1 kHz, where db = 40 is unstable, so near-critical db [1.5,1.2,0].
+/// (Stiffer pitch, kb 20, made running pitch over above 0.6 m/s.) Yaw has no gain: a point
+/// foot has no torsional friction and yaw moments through r × f fight the pitch moment.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CentroidalGains {
     /// COM position stiffness per world axis, 1/s² (times mass).
@@ -33,7 +34,7 @@ impl Default for CentroidalGains {
         Self {
             kc: [0.0, 0.0, 200.0],
             dc: [0.0, 0.0, 20.0],
-            kb: [40.0, 20.0, 0.0],
+            kb: [30.0, 5.0, 0.0],
             db: [1.5, 1.2, 0.0],
             mu: 1.0,
             horizontal_weight: 0.05,

@@ -25,7 +25,7 @@ use crate::robot::{
 use crate::sim::{Controller, RobotState};
 
 /// A command segment: from time `t` on, this gait and velocity.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct GaitCommand {
     /// Start time of the segment, s (episode time).
     pub t: f64,
@@ -63,6 +63,10 @@ pub struct BipedExpertOptions {
     pub velocity_bias_limit: f64,
     /// The stepper follows a command changing at most this fast, m/s².
     pub command_acceleration: f64,
+    /// Joint damping of unloaded legs, N·m·s/rad (the light shank needs it at 1 kHz).
+    pub joint_damping: f64,
+    /// Largest horizontal distance of a swing target from its hip, m.
+    pub max_reach: f64,
 }
 
 impl Default for BipedExpertOptions {
@@ -79,6 +83,8 @@ impl Default for BipedExpertOptions {
             velocity_integral: 0.15,
             velocity_bias_limit: 0.4,
             command_acceleration: 1.0,
+            joint_damping: 0.08,
+            max_reach: 0.3,
         }
     }
 }
@@ -89,6 +95,13 @@ struct Swing {
     trajectory: SwingTrajectory,
     start_t: f64,
 }
+
+/// A contact flag counts for this long after it was last seen, s.
+const CONTACT_MEMORY: f64 = 0.004;
+/// A flight lasts at most this much longer than planned before the stance switches anyway, s.
+const LANDING_TIMEOUT: f64 = 0.08;
+/// An unloaded stance foot reaches this far below its contact height, m.
+const REACH_DEPTH: f64 = 0.02;
 
 /// The DCM stepping expert for Bolt.
 pub struct BipedDcmExpert {
@@ -122,6 +135,15 @@ pub struct BipedDcmExpert {
     step_start_com: Vector3<f64>,
     velocity_bias: [f64; 2],
     ramped: [f64; 2],
+    /// Last time each foot reported contact (contact flags flicker for a tick or two).
+    last_contact: [f64; 2],
+    /// Reference heading, rad: the stepper's frame and the trunk's yaw target (the measured yaw
+    /// drifts with the swing-leg reaction; steering by it would turn the walk).
+    heading: f64,
+    /// Commanded yaw rate, rad/s.
+    yaw_rate: f64,
+    /// Whether the current stance foot has touched down since the stance began.
+    stance_landed: bool,
 }
 
 impl std::fmt::Debug for BipedDcmExpert {
@@ -226,6 +248,10 @@ impl BipedDcmExpert {
             step_start_com: Vector3::zeros(),
             velocity_bias: [0.0; 2],
             ramped: [0.0; 2],
+            last_contact: [f64::NEG_INFINITY; 2],
+            heading: 0.0,
+            yaw_rate: 0.0,
+            stance_landed: false,
             data,
             model,
         })
@@ -298,6 +324,7 @@ impl BipedDcmExpert {
         let old = self.stance;
         self.stance = 1 - old;
         self.stance_foot = state.foot_pos[self.stance];
+        self.stance_landed = self.grounded(self.stance, t);
         self.step_start = t;
         if self.flight_start.take().is_none() {
             // Walking: the old stance foot lifts off now; when running it left at take-off.
@@ -307,7 +334,7 @@ impl BipedDcmExpert {
             };
         }
         if span > 0.05 {
-            let yaw = state.base_rpy().z;
+            let yaw = self.heading;
             let avg =
                 nalgebra::Rotation2::new(-yaw) * ((self.com - self.step_start_com).xy() / span);
             let lim = self.options.velocity_bias_limit;
@@ -323,6 +350,19 @@ impl BipedDcmExpert {
         }
         self.plan = None;
         self.steps_taken += 1;
+    }
+
+    /// Whether `foot` touched the ground within the last few ticks.
+    fn grounded(&self, foot: usize, t: f64) -> bool {
+        t - self.last_contact[foot] < CONTACT_MEMORY
+    }
+
+    /// Gravity compensation and joint damping of a leg that carries no load.
+    fn add_free_leg_terms(&self, foot: usize, v: &nalgebra::DVector<f64>, tau: &mut [f64]) {
+        let off = self.model.joint_v_offset();
+        for &c in &self.leg_joints[foot] {
+            tau[c - off] += self.gravity[c] - self.options.joint_damping * v[c];
+        }
     }
 
     fn ground_height(&self) -> f64 {
@@ -409,6 +449,17 @@ impl BipedDcmExpert {
         let t = state.t;
         let dt = (t - self.last_t).clamp(1e-4, 0.01);
         self.last_t = t;
+        for f in 0..2 {
+            if state.contact[f] {
+                self.last_contact[f] = t;
+            }
+        }
+        if !self.stance_landed && self.grounded(self.stance, t) {
+            // The step was planned from where the foot was at the switch; re-anchor the
+            // stepper at the actual touchdown point.
+            self.stance_landed = true;
+            self.stance_foot = state.foot_pos[self.stance];
+        }
         self.apply_schedule(t);
         let dv = self.options.command_acceleration * dt;
         for i in 0..2 {
@@ -422,7 +473,8 @@ impl BipedDcmExpert {
         let com = com_from_placements(&self.model, &self.data);
         self.com = com;
         let rot: UnitQuaternion<f64> = state.base_orientation();
-        let yaw = rot.euler_angles().2;
+        self.heading += self.yaw_rate * dt;
+        let yaw = self.heading;
         let base = state.base_position();
         let base_vel = state.base_linear_velocity_world();
         let omega_world = state.base_angular_velocity_world();
@@ -461,8 +513,10 @@ impl BipedDcmExpert {
         } else if let (Some(f0), Some(plan)) = (self.flight_start, self.plan) {
             let other = 1 - self.stance;
             let elapsed = t - f0;
-            if elapsed + 0.5 * dt >= plan.flight
-                || (state.contact[other] && elapsed > 0.5 * plan.flight)
+            // Land on contact, not on the clock: a take-off off its planned speed lands early
+            // or late, and a stance started in the air pushes the leg against nothing.
+            if (state.contact[other] && elapsed > 0.3 * plan.flight)
+                || elapsed + 0.5 * dt >= plan.flight + LANDING_TIMEOUT
             {
                 self.switch_stance(state, t);
                 return self.step(state, tau);
@@ -489,7 +543,22 @@ impl BipedDcmExpert {
             frame_jacobian_into(&self.model, &self.data, self.feet[foot], &mut self.jacobian);
             let foot_pos = self.data.frame_position(self.feet[foot]);
             let airborne_stance = foot == self.stance && self.flight_start.is_some();
-            if foot == self.stance && !airborne_stance {
+            let unloaded_stance =
+                foot == self.stance && !airborne_stance && !self.grounded(foot, t);
+            if unloaded_stance {
+                // Stance foot off the ground (not yet landed, or bounced): a stance force would
+                // spin the light leg up; reach down to the stance point instead.
+                let target =
+                    Vector3::new(self.stance_foot.x, self.stance_foot.y, ground - REACH_DEPTH);
+                let rel = foot_pos - base;
+                let rel_vel = self.leg_velocity(foot, v);
+                let force = self
+                    .options
+                    .swing
+                    .force(target - base - rel, -base_vel - rel_vel);
+                self.leg_torques(foot, force, tau);
+                self.add_free_leg_terms(foot, v, tau);
+            } else if foot == self.stance && !airborne_stance {
                 let (z_d, vz_d, az_d) = if p.has_flight() {
                     // Compress and extend so that take-off reaches the vertical speed of the
                     // planned flight: z = z0 − δ sin(πs), δπ/T = g t_f / 2.
@@ -525,7 +594,20 @@ impl BipedDcmExpert {
                 self.leg_torques(foot, -grf, tau);
             } else {
                 let (target, end_t) = if foot == swing_foot {
-                    (Vector3::new(plan.step.x, plan.step.y, ground), landing_t)
+                    // Never chase a step beyond the leg's reach: a stretched leg is singular
+                    // and the Cartesian impedance would spin its light links up.
+                    let side = if foot == 0 { 1.0 } else { -1.0 };
+                    let hip = base.xy()
+                        + nalgebra::Rotation2::new(yaw)
+                            * Vector2::new(0.0, side * p.lateral_offset);
+                    let d = plan.step - hip;
+                    let reach = self.options.max_reach;
+                    let step = if d.norm() > reach {
+                        hip + d * (reach / d.norm())
+                    } else {
+                        plan.step
+                    };
+                    (Vector3::new(step.x, step.y, ground), landing_t)
                 } else {
                     // Airborne former stance foot: tuck under its hip until it gets a step.
                     let side = if foot == 0 { 1.0 } else { -1.0 };
@@ -549,10 +631,7 @@ impl BipedDcmExpert {
                     .swing
                     .force(desired_rel - rel, desired_vel - rel_vel);
                 self.leg_torques(foot, force, tau);
-                let off = self.model.joint_v_offset();
-                for &c in &self.leg_joints[foot] {
-                    tau[c - off] += self.gravity[c];
-                }
+                self.add_free_leg_terms(foot, v, tau);
             }
         }
         for (x, lim) in tau.iter_mut().zip(&self.torque_limits) {
@@ -578,6 +657,9 @@ impl Controller for BipedDcmExpert {
             self.command = [first.vx, first.vy];
         }
         self.steps_taken = 0;
+        self.last_contact = [f64::NEG_INFINITY; 2];
+        self.heading = state.base_rpy().z;
+        self.stance_landed = false;
         self.velocity_bias = [0.0; 2];
         self.ramped = [0.0; 2];
         self.com = crate::robot::center_of_mass(&self.model, &mut self.data, &state.q);

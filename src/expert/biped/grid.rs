@@ -97,3 +97,131 @@ pub fn run_grid(
         })
         .collect()
 }
+
+/// One seeded multi-segment episode's result (`switch_sequences`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SequenceRow {
+    /// Seed of the sampled sequence.
+    pub seed: u64,
+    /// The sampled segments.
+    pub schedule: Vec<GaitCommand>,
+    /// Total commanded time, s.
+    pub seconds: f64,
+    /// Time survived, s.
+    pub survived_s: f64,
+    /// Whether the episode ran to its end.
+    pub survived: bool,
+    /// Gait switches inside the sequence.
+    pub switches: usize,
+    /// Why it ended early, if it did.
+    pub termination: Option<String>,
+}
+
+/// A Table II biped sequence: `n` segments with vx ~ U(vx), T ~ U(duration), gait uniform
+/// over walk/run, vy = 0.
+pub fn sample_sequence(seed: u64, n: usize, vx: [f64; 2], duration: [f64; 2]) -> Vec<GaitCommand> {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut t = 0.0;
+    (0..n)
+        .map(|_| {
+            let c = GaitCommand {
+                t,
+                vx: rng.gen_range(vx[0]..=vx[1]),
+                vy: 0.0,
+                gait: if rng.gen_bool(0.5) {
+                    BipedGait::Walk
+                } else {
+                    BipedGait::Run
+                },
+            };
+            t += rng.gen_range(duration[0]..=duration[1]);
+            c
+        })
+        .collect()
+}
+
+/// Runs the seeded sequences (`seeds`) of `n` segments each, in parallel; each episode lasts
+/// until the end of its last segment.
+pub fn switch_sequences(
+    desc: &Arc<RobotDescription>,
+    options: &BipedExpertOptions,
+    seeds: &[u64],
+    n: usize,
+    vx: [f64; 2],
+    duration: [f64; 2],
+) -> Result<Vec<SequenceRow>, BipedError> {
+    seeds
+        .par_iter()
+        .map(|&seed| {
+            let schedule = sample_sequence(seed, n, vx, duration);
+            // The end of the last segment: its start plus one more sampled duration.
+            let mut rng_end = sample_sequence(seed, n + 1, vx, duration);
+            let seconds = rng_end.pop().map(|c| c.t).unwrap_or(1.0);
+            let switches = schedule
+                .windows(2)
+                .filter(|w| w[0].gait != w[1].gait)
+                .count();
+            let out = run_expert_episode(desc, options, schedule.clone(), seconds)?;
+            Ok(SequenceRow {
+                seed,
+                schedule,
+                seconds,
+                survived_s: out.survived_s,
+                survived: out.survived(),
+                switches,
+                termination: out.termination.map(|r| r.as_str().to_string()),
+            })
+        })
+        .collect()
+}
+
+/// One direction of the polar walk (`polar_walk`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PolarRow {
+    /// Command direction in the heading frame, degrees (0 = forward, 90 = left).
+    pub direction_deg: f64,
+    /// Commanded (vx, vy), m/s.
+    pub command: [f64; 2],
+    /// Achieved mean (vx, vy) over the episode (world = initial heading frame), m/s.
+    pub achieved: [f64; 2],
+    /// Time survived, s.
+    pub survived_s: f64,
+    /// Whether the episode ran to its end.
+    pub survived: bool,
+    /// Why it ended early, if it did.
+    pub termination: Option<String>,
+}
+
+/// Walks at `speed` in `n` evenly spaced directions for `seconds` each, in parallel.
+pub fn polar_walk(
+    desc: &Arc<RobotDescription>,
+    options: &BipedExpertOptions,
+    speed: f64,
+    n: usize,
+    seconds: f64,
+) -> Result<Vec<PolarRow>, BipedError> {
+    (0..n)
+        .into_par_iter()
+        .map(|i| {
+            let deg = 360.0 * i as f64 / n as f64;
+            let (s, c) = deg.to_radians().sin_cos();
+            let command = [speed * c, speed * s];
+            let schedule = vec![GaitCommand {
+                t: 0.0,
+                gait: BipedGait::Walk,
+                vx: command[0],
+                vy: command[1],
+            }];
+            let out = run_expert_episode(desc, options, schedule, seconds)?;
+            Ok(PolarRow {
+                direction_deg: deg,
+                command,
+                achieved: out.mean_velocity,
+                survived_s: out.survived_s,
+                survived: out.survived(),
+                termination: out.termination.map(|r| r.as_str().to_string()),
+            })
+        })
+        .collect()
+}

@@ -11,7 +11,8 @@
 //! - [`CentroidalController`], [`ImpedanceGains`]: stance force and joint torques.
 //! - [`BipedDcmExpert`]: the `sim::Controller`, with [`GaitCommand`] schedules and a published
 //!   plan ([`BipedDcmExpert::switches`], [`BipedDcmExpert::phase`]).
-//! - [`run_grid`], [`GridRow`]: survival and velocity error over a command grid.
+//! - [`run_grid`], [`GridRow`]: survival and velocity error over a command grid;
+//!   [`switch_sequences`] (Table II walk/run sequences) and [`polar_walk`] (36 directions).
 
 mod centroidal;
 mod controller;
@@ -27,6 +28,9 @@ pub use controller::{BipedDcmExpert, BipedExpertOptions, GaitCommand};
 pub use dcm_stepper::{nominal_offset, DcmStepper, StepSolution, StepperInput, StepperWeights};
 pub use error::BipedError;
 pub use gait::{BipedGait, GaitParams};
-pub use grid::{grid_commands, run_expert_episode, run_grid, GridRow};
+pub use grid::{
+    grid_commands, polar_walk, run_expert_episode, run_grid, sample_sequence, switch_sequences,
+    GridRow, PolarRow, SequenceRow,
+};
 pub use impedance::ImpedanceGains;
 pub use swing::SwingTrajectory;
