@@ -10,9 +10,9 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use gaitlab::expert::biped::{
-    grid_commands, nominal_offset, polar_walk, run_expert_episode, run_grid, switch_sequences,
-    BipedDcmExpert, BipedExpertOptions, BipedGait, DcmStepper, GaitCommand, GaitParams,
-    StepperInput, StepperWeights,
+    grid_commands, nominal_offset, polar_walk, run_expert_episode, run_grid, sample_sequence,
+    switch_sequences, BipedDcmExpert, BipedExpertOptions, BipedGait, DcmStepper, GaitCommand,
+    GaitParams, StepperInput, StepperWeights,
 };
 use gaitlab::robot::RobotDescription;
 use gaitlab::sim::{Controller, SimOptions, Simulator, TerminationLimits};
@@ -66,8 +66,19 @@ fn overrides(args: &[String]) -> BipedExpertOptions {
         };
         let Ok(x) = v.parse::<f64>() else { continue };
         match k {
+            "vy" => {}
+            "minw" => {
+                o.walk.min_width = x;
+                o.run.min_width = x;
+            }
+            "tfs" => o.walk_in_trunk_frame = x > 0.5,
+            "rkb2" => o.centroidal_run.kb[2] = x,
+            "rdb2" => o.centroidal_run.db[2] = x,
+            "rmw" => o.centroidal_run.moment_weight = x,
             "kb0" => o.centroidal.kb[0] = x,
             "kb1" => o.centroidal.kb[1] = x,
+            "rkb0" => o.centroidal_run.kb[0] = x,
+            "rkb1" => o.centroidal_run.kb[1] = x,
             "kb2" => o.centroidal.kb[2] = x,
             "db0" => o.centroidal.db[0] = x,
             "db1" => o.centroidal.db[1] = x,
@@ -114,12 +125,22 @@ fn trace(args: &[String]) {
     let mut sim = Simulator::new(desc.clone(), SimOptions::default()).unwrap();
     sim.set_state(&desc.nominal_q(), &DVector::zeros(desc.model.nv()))
         .unwrap();
-    let sched = vec![GaitCommand {
-        t: 0.0,
-        gait,
-        vx,
-        vy: 0.0,
-    }];
+    // `trace seq <seed> <seconds>`: a Table II sequence instead of one command.
+    let sched = if args.first().map(String::as_str) == Some("seq") {
+        sample_sequence(vx as u64, 5, [-1.0, 1.2], [1.0, 3.0])
+    } else {
+        let vy = args
+            .iter()
+            .find_map(|a| a.strip_prefix("vy=").and_then(|v| v.parse().ok()))
+            .unwrap_or(0.0);
+        vec![GaitCommand {
+            t: 0.0,
+            gait,
+            vx,
+            vy,
+        }]
+    };
+    println!("schedule {sched:?}");
     let mut ex = BipedDcmExpert::new(&desc, overrides(&args[3..]), sched).unwrap();
     ex.reset(sim.state());
     let limits = TerminationLimits::from_description(&desc);
@@ -155,8 +176,8 @@ fn trace(args: &[String]) {
                 None => (Vector2::zeros(), Vector2::zeros(), [0.0; 4], 0.0, 0.0),
             };
             format!(
-                "{:.3} {} {:.3} {:.3} ({:+.3},{:+.3}) ({:+.3},{:+.3}) [{:.2},{:.2},{:.2},{:.2}] {:.3} {:+.1} {:+.1} y{:+.0} {:+.2} {:.1} {:.1} c{}{} fl{}",
-                s.t, ex.stance(), dur, fl, step.x, step.y, nom.x, nom.y,
+                "{:.3} {} {} {:.3} {:.3} ({:+.3},{:+.3}) ({:+.3},{:+.3}) [{:.2},{:.2},{:.2},{:.2}] {:.3} {:+.1} {:+.1} y{:+.0} {:+.2} {:.1} {:.1} c{}{} fl{}",
+                s.t, ex.gait().as_str(), ex.stance(), dur, fl, step.x, step.y, nom.x, nom.y,
                 slack[0], slack[1], slack[2], slack[3], s.q[2],
                 rpy.x.to_degrees(), rpy.y.to_degrees(), rpy.z.to_degrees(), vb.x, max_tau, qd,
                 s.contact[0] as u8, s.contact[1] as u8, ex.in_flight() as u8

@@ -48,6 +48,9 @@ pub struct BipedExpertOptions {
     pub weights: StepperWeights,
     /// Centroidal controller gains.
     pub centroidal: CentroidalGains,
+    /// Centroidal gains while running: a weak yaw hold (the short stances and flights let the
+    /// trunk spin, which a heading-frame stepper cannot follow) and a softer moment weight.
+    pub centroidal_run: CentroidalGains,
     /// Swing-foot impedance.
     pub swing: ImpedanceGains,
     /// Torque limit per joint, Nm (applied on top of the URDF effort limits).
@@ -67,6 +70,10 @@ pub struct BipedExpertOptions {
     pub joint_damping: f64,
     /// Largest horizontal distance of a swing target from its hip, m.
     pub max_reach: f64,
+    /// Plan walking steps in the trunk's yaw frame (command rotated into it) rather than in
+    /// the reference heading frame (running always uses the reference heading: its short
+    /// stances cannot follow a yawing trunk; grid 70 % vs 96 %).
+    pub walk_in_trunk_frame: bool,
 }
 
 impl Default for BipedExpertOptions {
@@ -76,6 +83,12 @@ impl Default for BipedExpertOptions {
             run: GaitParams::running(),
             weights: StepperWeights::default(),
             centroidal: CentroidalGains::default(),
+            centroidal_run: CentroidalGains {
+                kb: [30.0, 5.0, 1.0],
+                db: [1.5, 1.2, 0.1],
+                moment_weight: 30.0,
+                ..CentroidalGains::default()
+            },
             swing: ImpedanceGains::swing(),
             torque_limit: 1000.0,
             horizon: 2,
@@ -85,6 +98,7 @@ impl Default for BipedExpertOptions {
             command_acceleration: 1.0,
             joint_damping: 0.08,
             max_reach: 0.3,
+            walk_in_trunk_frame: true,
         }
     }
 }
@@ -142,6 +156,8 @@ pub struct BipedDcmExpert {
     heading: f64,
     /// Commanded yaw rate, rad/s.
     yaw_rate: f64,
+    /// The command (without bias) in the stepper's frame at the last tick.
+    step_command: [f64; 2],
     /// Whether the current stance foot has touched down since the stance began.
     stance_landed: bool,
 }
@@ -251,6 +267,7 @@ impl BipedDcmExpert {
             last_contact: [f64::NEG_INFINITY; 2],
             heading: 0.0,
             yaw_rate: 0.0,
+            step_command: [0.0; 2],
             stance_landed: false,
             data,
             model,
@@ -430,8 +447,13 @@ impl BipedDcmExpert {
                 });
             }
             // The following step is taken as nominal.
-            let (step, _) =
-                nominal_offset(&p, other == 0, self.ramped, p.tau_nominal(), flight_nom);
+            let (step, _) = nominal_offset(
+                &p,
+                other == 0,
+                self.step_command,
+                p.tau_nominal(),
+                flight_nom,
+            );
             target += heading * step;
             liftoff = landing.max(0.0) + p.stance;
             landing = liftoff + flight_nom;
@@ -474,7 +496,22 @@ impl BipedDcmExpert {
         self.com = com;
         let rot: UnitQuaternion<f64> = state.base_orientation();
         self.heading += self.yaw_rate * dt;
-        let yaw = self.heading;
+        // Steps are planned in the trunk's heading frame, so that the nominal stance width
+        // stays under the hips whatever the trunk yaw; the command keeps its direction in the
+        // reference heading frame (the trunk may yaw, the walk does not turn).
+        let yaw = if self.options.walk_in_trunk_frame && self.gait == BipedGait::Walk {
+            rot.euler_angles().2
+        } else {
+            self.heading
+        };
+        let to_step_frame = nalgebra::Rotation2::new(self.heading - yaw);
+        let cmd = to_step_frame
+            * Vector2::new(
+                self.ramped[0] + self.velocity_bias[0],
+                self.ramped[1] + self.velocity_bias[1],
+            );
+        let nominal_cmd = to_step_frame * Vector2::new(self.ramped[0], self.ramped[1]);
+        self.step_command = [nominal_cmd.x, nominal_cmd.y];
         let base = state.base_position();
         let base_vel = state.base_linear_velocity_world();
         let omega_world = state.base_angular_velocity_world();
@@ -489,10 +526,7 @@ impl BipedDcmExpert {
                 com_velocity: com_vel.xy(),
                 yaw,
                 stance_is_left: self.stance == 0,
-                command: [
-                    self.ramped[0] + self.velocity_bias[0],
-                    self.ramped[1] + self.velocity_bias[1],
-                ],
+                command: [cmd.x, cmd.y],
                 gait: p,
             };
             let sol = self.stepper.solve(&input)?;
@@ -523,6 +557,10 @@ impl BipedDcmExpert {
             }
         }
         p = self.params();
+        self.centroidal.gains = match self.gait {
+            BipedGait::Walk => self.options.centroidal,
+            BipedGait::Run => self.options.centroidal_run,
+        };
         let plan = self.plan.ok_or_else(|| BipedError::Solve {
             t,
             status: "no plan".into(),
@@ -532,7 +570,7 @@ impl BipedDcmExpert {
             *x = 0.0;
         }
         let ground = self.ground_height();
-        let upright = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
+        let upright = UnitQuaternion::from_euler_angles(0.0, 0.0, self.heading);
         let swing_foot = 1 - self.stance;
         let step_end = self.step_start + plan.duration;
         let landing_t = match self.flight_start {

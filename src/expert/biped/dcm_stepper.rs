@@ -101,8 +101,9 @@ pub struct StepSolution {
 
 /// Nominal lateral step and DCM offset of the periodic gait (heading frame, relative to the
 /// stance foot) for stance duration τ = e^{ωT}, flight `t_f` and command (vx, vy):
-/// step (L, ∓l_p + W) with L = vx(T + t_f), W = vy(T + t_f); offset
-/// b = ((L − vx t_f)/(τ − 1), ±l_p/(1 + τ) + (W − vy t_f)/(τ − 1)), upper signs for a left stance.
+/// step (L, ∓l + W) with L = vx(T + t_f), W = vy(T + t_f); offset
+/// b = ((L − vx t_f)/(τ − 1), ±l/(1 + τ) + (W − vy t_f)/(τ − 1)), upper signs for a left stance,
+/// where l = max(l_p, |W| + min_width) keeps the inward step off the stance foot.
 pub fn nominal_offset(
     gait: &GaitParams,
     stance_is_left: bool,
@@ -115,10 +116,11 @@ pub fn nominal_offset(
     let side = if stance_is_left { 1.0 } else { -1.0 };
     let length = command[0] * period;
     let width = command[1] * period;
-    let step = Vector2::new(length, -side * gait.lateral_offset + width);
+    let lateral = gait.lateral_offset.max(width.abs() + gait.min_width);
+    let step = Vector2::new(length, -side * lateral + width);
     let offset = Vector2::new(
         (length - command[0] * flight) / (tau - 1.0),
-        side * gait.lateral_offset / (1.0 + tau) + (width - command[1] * flight) / (tau - 1.0),
+        side * lateral / (1.0 + tau) + (width - command[1] * flight) / (tau - 1.0),
     );
     (step, offset)
 }

@@ -61,6 +61,10 @@ pub struct GaitParams {
     pub width_bounds: [f64; 2],
     /// Lateral distance between the feet in the nominal stance, m (l_p).
     pub lateral_offset: f64,
+    /// Margin of the nominal inward step past the stance foot, m: lateral walking widens the
+    /// nominal stance to l = max(l_p, |W| + margin) so the inward step never crosses under the
+    /// stance leg (0: any larger margin lowered the 0.5 m/s polar survival, 36 → 34 at 0.02).
+    pub min_width: f64,
     /// Centre-of-mass height, m.
     pub com_height: f64,
     /// Swing apex above the touchdown height, m.
@@ -79,6 +83,7 @@ impl GaitParams {
             length_bounds: [-0.2, 0.2],
             width_bounds: [0.2, 0.08],
             lateral_offset: 0.1235,
+            min_width: 0.0,
             com_height: 0.30,
             swing_apex: 0.05,
         }
@@ -95,6 +100,7 @@ impl GaitParams {
             length_bounds: [-0.2, 0.2],
             width_bounds: [0.2, 0.08],
             lateral_offset: 0.1235,
+            min_width: 0.0,
             com_height: 0.30,
             swing_apex: 0.05,
         };
