@@ -4,6 +4,7 @@ use std::sync::Arc;
 
 use nalgebra::Vector3;
 
+use super::biped::{BipedDcmExpert, BipedExpertOptions, BipedGait, GaitCommand};
 use super::quadruped::foothold::VelocityCommand;
 use super::quadruped::planner::{quadruped_gait, ContactPlanner};
 use super::quadruped::{ExpertConfig, QuadrupedMpcExpert};
@@ -102,8 +103,39 @@ pub fn build_expert(
                 .map_err(|e| BuildError::Expert(e.to_string()))?;
             Ok(Box::new(e))
         }
-        ExpertKind::BipedDcm => Err(BuildError::Unavailable("biped_dcm")),
+        ExpertKind::BipedDcm => Ok(Box::new(biped_expert(desc, gait, command, plan_switches)?)),
     }
+}
+
+/// The Bolt DCM expert starting in `gait` (`walk`, `run`) at `command`, publishing
+/// `plan_switches` + 1 switches per foot. The `[expert]` section's MPC fields (knots, weights,
+/// μ, swing height) are quadruped settings and do not apply; the biped uses
+/// [`BipedExpertOptions::default`] (UPSTREAM.md values).
+pub fn biped_expert(
+    desc: &Arc<RobotDescription>,
+    gait: &str,
+    command: [f64; 3],
+    plan_switches: usize,
+) -> Result<BipedDcmExpert, BuildError> {
+    let g = BipedGait::parse(gait).ok_or_else(|| BuildError::UnknownGait {
+        kind: "biped_dcm",
+        gait: gait.to_string(),
+        known: "walk, run",
+    })?;
+    let options = BipedExpertOptions {
+        horizon: plan_switches + 1,
+        ..BipedExpertOptions::default()
+    };
+    let schedule = vec![GaitCommand {
+        t: 0.0,
+        gait: g,
+        vx: command[0],
+        vy: command[1],
+    }];
+    let mut e = BipedDcmExpert::new(desc, options, schedule)
+        .map_err(|e| BuildError::Expert(e.to_string()))?;
+    e.set_command(command[0], command[1], command[2]);
+    Ok(e)
 }
 
 /// The expert's contact planner alone (no MPC), for policies in closed loop.

@@ -5,5 +5,7 @@ mod build;
 mod interface;
 pub mod quadruped;
 
-pub use build::{build_expert, build_planner, quadruped_config, quadruped_gait_for, BuildError};
+pub use build::{
+    biped_expert, build_expert, build_planner, quadruped_config, quadruped_gait_for, BuildError,
+};
 pub use interface::Expert;

@@ -158,6 +158,18 @@ pub struct BipedDcmExpert {
     yaw_rate: f64,
     /// The command (without bias) in the stepper's frame at the last tick.
     step_command: [f64; 2],
+    /// COM height at the last take-off, m.
+    takeoff_com_z: f64,
+    /// Expected landing time of the current flight, s.
+    landing_estimate: f64,
+    /// Gait requests (time, gait) not yet due, in time order.
+    requests: Vec<(f64, BipedGait)>,
+    /// The published plan in world terms: per foot, (in contact after, target, absolute time).
+    published: Vec<Vec<(bool, Vector3<f64>, f64)>>,
+    /// Stepper solve times, µs.
+    solve_us: Vec<f64>,
+    /// Stepper solves that failed (the previous plan was kept).
+    solve_failures: usize,
     /// Whether the current stance foot has touched down since the stance began.
     stance_landed: bool,
 }
@@ -268,6 +280,12 @@ impl BipedDcmExpert {
             heading: 0.0,
             yaw_rate: 0.0,
             step_command: [0.0; 2],
+            takeoff_com_z: 0.0,
+            landing_estimate: 0.0,
+            requests: Vec::new(),
+            published: vec![Vec::new(), Vec::new()],
+            solve_us: Vec::new(),
+            solve_failures: 0,
             stance_landed: false,
             data,
             model,
@@ -279,6 +297,68 @@ impl BipedDcmExpert {
     /// The active gait.
     pub fn gait(&self) -> BipedGait {
         self.gait
+    }
+
+    /// Sets the commanded velocity (vx, vy in the reference heading frame, m/s) and yaw rate
+    /// (rad/s); the stepper follows it at `command_acceleration`.
+    pub fn set_command(&mut self, vx: f64, vy: f64, yaw_rate: f64) {
+        self.command = [vx, vy];
+        self.yaw_rate = yaw_rate;
+    }
+
+    /// Requests `gait` from time `t` on; it takes over at the first touchdown after `t`.
+    pub fn request_gait(&mut self, t: f64, gait: BipedGait) {
+        self.requests.push((t, gait));
+        self.requests.sort_by(|a, b| a.0.total_cmp(&b.0));
+    }
+
+    /// The gait that runs after the pending switch, if one is pending.
+    pub fn pending_gait(&self) -> Option<BipedGait> {
+        self.pending_gait
+    }
+
+    /// The published plan as seen from `state`: the next `k` switches of each foot, targets
+    /// in `state`'s base frame and times from `state.t` (the last published switch repeats
+    /// when the plan is shorter than `k`).
+    pub fn switches_at(&self, state: &RobotState, k: usize, out: &mut Vec<Vec<FootSwitch>>) {
+        out.resize(2, Vec::new());
+        let base = state.base_position();
+        let rot = state.base_orientation();
+        for (foot, dst) in out.iter_mut().enumerate() {
+            dst.clear();
+            let plan = &self.published[foot];
+            for j in 0..k {
+                let Some(&(contact, target, at)) = plan.get(j).or(plan.last()) else {
+                    dst.push(FootSwitch::default());
+                    continue;
+                };
+                let b = if contact {
+                    let b = rot.inverse() * (target - base);
+                    [b.x, b.y, b.z]
+                } else {
+                    [0.0; 3]
+                };
+                dst.push(FootSwitch {
+                    in_contact_after: contact,
+                    target_base: b,
+                    time_to_switch: (at - state.t).max(0.0),
+                });
+            }
+        }
+    }
+
+    /// Stepper statistics: (solves, failures, median µs, p99 µs).
+    pub fn solve_stats(&self) -> (usize, usize, f64, f64) {
+        let mut t = self.solve_us.clone();
+        t.sort_by(f64::total_cmp);
+        let pick = |p: f64| {
+            if t.is_empty() {
+                0.0
+            } else {
+                t[((t.len() - 1) as f64 * p).round() as usize]
+            }
+        };
+        (t.len(), self.solve_failures, pick(0.5), pick(0.99))
     }
 
     /// The commanded velocity (vx, vy), heading frame.
@@ -325,6 +405,13 @@ impl BipedDcmExpert {
     }
 
     fn apply_schedule(&mut self, t: f64) {
+        while let Some(&(tr, g)) = self.requests.first() {
+            if tr > t + 1e-9 {
+                break;
+            }
+            self.requests.remove(0);
+            self.pending_gait = (g != self.gait).then_some(g);
+        }
         while self.next_segment < self.schedule.len() && self.schedule[self.next_segment].t <= t {
             let seg = self.schedule[self.next_segment];
             self.command = [seg.vx, seg.vy];
@@ -374,6 +461,28 @@ impl BipedDcmExpert {
         t - self.last_contact[foot] < CONTACT_MEMORY
     }
 
+    /// Where the swing foot `foot` is sent: the planned step, but never beyond the leg's reach
+    /// (a stretched leg is singular and the Cartesian impedance would spin its light links up).
+    fn swing_target(
+        &self,
+        plan: &StepSolution,
+        base: Vector3<f64>,
+        yaw: f64,
+        p: &GaitParams,
+        foot: usize,
+    ) -> Vector2<f64> {
+        let side = if foot == 0 { 1.0 } else { -1.0 };
+        let hip =
+            base.xy() + nalgebra::Rotation2::new(yaw) * Vector2::new(0.0, side * p.lateral_offset);
+        let d = plan.step - hip;
+        let reach = self.options.max_reach;
+        if d.norm() > reach {
+            hip + d * (reach / d.norm())
+        } else {
+            plan.step
+        }
+    }
+
     /// Gravity compensation and joint damping of a leg that carries no load.
     fn add_free_leg_terms(&self, foot: usize, v: &nalgebra::DVector<f64>, tau: &mut [f64]) {
         let off = self.model.joint_v_offset();
@@ -419,14 +528,18 @@ impl BipedDcmExpert {
         for s in self.switches.iter_mut() {
             s.clear();
         }
+        for s in self.published.iter_mut() {
+            s.clear();
+        }
         let Some(plan) = self.plan else { return };
+        let first_target = self.swing_target(&plan, base, yaw, &p, 1 - self.stance);
         let t_step = t - self.step_start;
         let (mut liftoff, mut landing) = match self.flight_start {
-            Some(f0) => (-1.0, plan.flight - (t - f0)),
+            Some(_) => (-1.0, self.landing_estimate - t),
             None => (plan.duration - t_step, plan.duration - t_step + plan.flight),
         };
         let mut stance = self.stance;
-        let mut target = plan.step;
+        let mut target = first_target;
         let heading = nalgebra::Rotation2::new(yaw);
         let flight_nom = if p.has_flight() { p.flight } else { 0.0 };
         let z = self.foot_radius;
@@ -437,6 +550,7 @@ impl BipedDcmExpert {
                     target_base: [0.0; 3],
                     time_to_switch: liftoff,
                 });
+                self.published[stance].push((false, Vector3::zeros(), t + liftoff));
             }
             let other = 1 - stance;
             if self.switches[other].len() < horizon {
@@ -445,6 +559,11 @@ impl BipedDcmExpert {
                     target_base: to_base(target, z),
                     time_to_switch: landing.max(0.0),
                 });
+                self.published[other].push((
+                    true,
+                    Vector3::new(target.x, target.y, z),
+                    t + landing.max(0.0),
+                ));
             }
             // The following step is taken as nominal.
             let (step, _) = nominal_offset(
@@ -529,11 +648,25 @@ impl BipedDcmExpert {
                 command: [cmd.x, cmd.y],
                 gait: p,
             };
-            let sol = self.stepper.solve(&input)?;
+            let started = std::time::Instant::now();
+            let solved = self.stepper.solve(&input);
+            self.solve_us.push(started.elapsed().as_secs_f64() * 1e6);
+            // A failed solve (rare: iteration limit on a far-off state) keeps the last plan of
+            // this step rather than ending the episode.
+            let sol = match (solved, self.plan) {
+                (Ok(sol), _) => sol,
+                (Err(_), Some(prev)) => {
+                    self.solve_failures += 1;
+                    prev
+                }
+                (Err(e), None) => return Err(e),
+            };
             self.plan = Some(sol);
             if t_step + 0.5 * dt >= sol.duration {
                 if p.has_flight() && sol.flight > 0.02 {
                     self.flight_start = Some(t);
+                    self.takeoff_com_z = com.z;
+                    self.landing_estimate = t + sol.flight;
                     let old = self.stance;
                     self.swings[old] = Swing {
                         trajectory: SwingTrajectory::start(state.foot_pos[old], p.swing_apex),
@@ -573,6 +706,22 @@ impl BipedDcmExpert {
         let upright = UnitQuaternion::from_euler_angles(0.0, 0.0, self.heading);
         let swing_foot = 1 - self.stance;
         let step_end = self.step_start + plan.duration;
+        if self.flight_start.is_some() {
+            // Ballistic COM: the foot lands when the COM is back at its take-off height. The
+            // take-off speed rarely matches the plan exactly; the clock would mislead the
+            // published switch time.
+            let g = crate::robot::GRAVITY;
+            let dz = com.z - self.takeoff_com_z;
+            let disc = com_vel.z * com_vel.z + 2.0 * g * dz;
+            let left = if disc > 0.0 {
+                ((com_vel.z + disc.sqrt()) / g).max(0.0)
+            } else {
+                0.0
+            };
+            self.landing_estimate = t + left;
+        }
+        // The swing keeps the planned flight (landing on the estimate instead made running
+        // collapse: grid 96 % -> 43 %); only the published switch time uses the estimate.
         let landing_t = match self.flight_start {
             Some(f0) => f0 + plan.flight,
             None => step_end + plan.flight,
@@ -632,19 +781,7 @@ impl BipedDcmExpert {
                 self.leg_torques(foot, -grf, tau);
             } else {
                 let (target, end_t) = if foot == swing_foot {
-                    // Never chase a step beyond the leg's reach: a stretched leg is singular
-                    // and the Cartesian impedance would spin its light links up.
-                    let side = if foot == 0 { 1.0 } else { -1.0 };
-                    let hip = base.xy()
-                        + nalgebra::Rotation2::new(yaw)
-                            * Vector2::new(0.0, side * p.lateral_offset);
-                    let d = plan.step - hip;
-                    let reach = self.options.max_reach;
-                    let step = if d.norm() > reach {
-                        hip + d * (reach / d.norm())
-                    } else {
-                        plan.step
-                    };
+                    let step = self.swing_target(&plan, base, yaw, &p, foot);
                     (Vector3::new(step.x, step.y, ground), landing_t)
                 } else {
                     // Airborne former stance foot: tuck under its hip until it gets a step.

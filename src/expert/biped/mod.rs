@@ -10,10 +10,14 @@
 //! - [`SwingTrajectory`]: quintic swing to a moving target with a fixed apex.
 //! - [`CentroidalController`], [`ImpedanceGains`]: stance force and joint torques.
 //! - [`BipedDcmExpert`]: the `sim::Controller`, with [`GaitCommand`] schedules and a published
-//!   plan ([`BipedDcmExpert::switches`], [`BipedDcmExpert::phase`]).
+//!   plan ([`BipedDcmExpert::switches`], [`BipedDcmExpert::switches_at`],
+//!   [`BipedDcmExpert::phase`]); also a [`crate::expert::Expert`] (`set_command`,
+//!   `request_gait` walk ↔ run at any time, taking over at the next touchdown, `goal_switches`,
+//!   `gait_phase`, `stats`).
 //! - [`run_grid`], [`GridRow`]: survival and velocity error over a command grid;
 //!   [`switch_sequences`] (Table II walk/run sequences) and [`polar_walk`] (36 directions).
 
+mod as_expert;
 mod centroidal;
 mod controller;
 mod dcm_stepper;

@@ -1,0 +1,42 @@
+//! The Bolt DCM expert seen through the collection-facing [`Expert`] trait.
+
+use serde_json::json;
+
+use crate::expert::Expert;
+use crate::goal::FootSwitch;
+use crate::sim::RobotState;
+
+use super::controller::BipedDcmExpert;
+use super::gait::BipedGait;
+
+impl Expert for BipedDcmExpert {
+    fn set_command(&mut self, command: [f64; 3]) {
+        BipedDcmExpert::set_command(self, command[0], command[1], command[2]);
+    }
+
+    fn request_gait(&mut self, t: f64, gait: &str) -> Result<(), String> {
+        let g = BipedGait::parse(gait)
+            .ok_or_else(|| format!("unknown biped gait `{gait}` (known: walk, run)"))?;
+        BipedDcmExpert::request_gait(self, t, g);
+        Ok(())
+    }
+
+    fn goal_switches(&self, state: &RobotState, k: usize, out: &mut Vec<Vec<FootSwitch>>) {
+        self.switches_at(state, k, out);
+    }
+
+    fn gait_phase(&self, _t: f64) -> (&str, f64) {
+        (self.gait().as_str(), self.phase())
+    }
+
+    fn stats(&self) -> serde_json::Value {
+        let (solves, failures, median, p99) = self.solve_stats();
+        json!({
+            "stepper_solves": solves,
+            "stepper_failures": failures,
+            "stepper_median_us": median,
+            "stepper_p99_us": p99,
+            "steps": self.steps_taken(),
+        })
+    }
+}
