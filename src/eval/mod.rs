@@ -1,10 +1,12 @@
 //! Evaluation: grids of commanded episodes, trained policies in closed loop, the paper's metrics.
 
+pub mod goal_planner;
 pub mod grid;
 pub mod metrics;
 pub mod observation;
 pub mod policy_controller;
 
+pub use goal_planner::GoalPlanner;
 pub use grid::{expand_grid, EpisodeSpec};
 pub use metrics::{in_range, scaled_error};
 pub use policy_controller::{PolicyController, PolicyControllerError};

@@ -2,12 +2,11 @@
 //! same contact planner the expert uses (no MPC solve), action from the MLP.
 
 use crate::dataset::{DatasetSchema, SampleState};
-use crate::expert::quadruped::planner::quadruped_gait;
-use crate::expert::quadruped::planner::{switches_from_plan, ContactPlanner};
 use crate::goal::{write_blocks, FootSwitch, GoalBlock, GoalInputs};
 use crate::policy::Policy;
 use crate::sim::{Controller, RobotState};
 
+use super::goal_planner::GoalPlanner;
 use super::observation::{state_width, write_state_features};
 
 /// Why a policy controller cannot be assembled.
@@ -24,7 +23,7 @@ pub enum PolicyControllerError {
 /// Policy + planner, one per episode.
 pub struct PolicyController {
     policy: Policy,
-    planner: ContactPlanner,
+    planner: GoalPlanner,
     blocks: Vec<GoalBlock>,
     contact_k: usize,
     gaits: Vec<String>,
@@ -41,7 +40,7 @@ impl PolicyController {
     /// schema's state features followed by `blocks`' goal features, in order.
     pub fn new(
         policy: Policy,
-        mut planner: ContactPlanner,
+        planner: impl Into<GoalPlanner>,
         schema: &DatasetSchema,
         blocks: Vec<GoalBlock>,
         command: [f64; 3],
@@ -77,10 +76,11 @@ impl PolicyController {
             )));
         }
         let nf = schema.n_feet();
+        let mut planner = planner.into();
         for (t, g) in switches {
-            let gait =
-                quadruped_gait(g, nf).ok_or_else(|| PolicyControllerError::Gait(g.clone()))?;
-            planner.request_switch(*t, gait);
+            planner
+                .request_switch(*t, g, nf)
+                .map_err(PolicyControllerError::Gait)?;
         }
         let contact_k = blocks
             .iter()
@@ -116,16 +116,11 @@ impl PolicyController {
 
 impl Controller for PolicyController {
     fn act(&mut self, state: &RobotState, command: &mut [f64]) -> Result<(), String> {
-        self.planner.update(state).map_err(|e| e.to_string())?;
+        self.planner.update(state)?;
         self.sample.fill_from(state).map_err(|e| e.to_string())?;
         write_state_features(&self.sample, &mut self.obs[..self.n_state]);
-        switches_from_plan(
-            self.planner.plan(),
-            self.planner.scheduler(),
-            state,
-            self.contact_k.max(1),
-            &mut self.switches,
-        );
+        self.planner
+            .switches(state, self.contact_k.max(1), &mut self.switches);
         let (gait, phase) = self.planner.gait_phase(state.t);
         let gait_index = self
             .gaits

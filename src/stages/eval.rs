@@ -12,8 +12,9 @@ use serde_json::json;
 use crate::config::schema::{ActionKind, EvalGrid, ExpertSection, GoalSpec};
 use crate::config::Resolved;
 use crate::engine::stage::{Stage, StageContext, StageError, StageInstance, Summary};
+use crate::eval::GoalPlanner;
 use crate::eval::{expand_grid, in_range, scaled_error, EpisodeSpec, PolicyController};
-use crate::expert::{build_expert, build_planner};
+use crate::expert::build_expert;
 use crate::policy::Policy;
 use crate::robot::RobotDescription;
 use crate::sim::{
@@ -103,7 +104,7 @@ impl EvalStage {
                     })
                     .max()
                     .unwrap_or(1);
-                let planner = build_planner(desc, &self.expert, &spec.gait, cmd, k)
+                let planner = GoalPlanner::build(desc, &self.expert, &spec.gait, cmd, k)
                     .map_err(|e| e.to_string())?;
                 let schema = dataset_schema(desc, &self.gaits).map_err(|e| e.to_string())?;
                 if *action == ActionKind::Pd {

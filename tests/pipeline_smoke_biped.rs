@@ -1,0 +1,112 @@
+//! The biped smoke experiment through the whole DAG (collect → train → eval → plot): Bolt's
+//! DCM expert collects walk/run data with switches, policies train and run in closed loop
+//! with the stepper as their contact planner, and the report and figures come out.
+
+use std::path::{Path, PathBuf};
+
+use gaitlab::cli::{execute, pipeline::pipeline};
+use gaitlab::dataset::Dataset;
+
+fn run(results: &Path) -> String {
+    let args: Vec<String> = [
+        "gaitlab",
+        "--results",
+        &results.display().to_string(),
+        "run",
+        "experiments/smoke_biped.toml",
+        "--no-progress",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let mut out = Vec::new();
+    execute(args, &pipeline(), &mut out).unwrap_or_else(|e| {
+        panic!(
+            "biped smoke run failed: {e}\n{}",
+            String::from_utf8_lossy(&out)
+        )
+    });
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+fn entries(results: &Path, stage: &str) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(results.join("cache").join(stage))
+        .map(|d| {
+            d.filter_map(|e| e.ok())
+                .map(|e| e.path())
+                .filter(|p| p.join("manifest.json").exists())
+                .collect()
+        })
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
+#[test]
+fn biped_smoke_runs_collect_train_eval_and_plot() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = run(dir.path());
+    assert!(log.contains("0 failed"), "{log}");
+
+    // The dataset: Bolt's layout, both gaits, planned touchdowns below the base.
+    let collect = entries(dir.path(), "collect");
+    assert_eq!(collect.len(), 1, "{collect:?}");
+    let ds = Dataset::open(&collect[0].join("out").join("dataset")).unwrap();
+    assert_eq!(ds.schema().n_joints(), 6);
+    assert_eq!(ds.schema().n_feet(), 2);
+    assert!(ds.n_rows() > 200, "{} rows", ds.n_rows());
+    let gaits = ds.gait_indices().unwrap();
+    assert!(
+        gaits.contains(&0) && gaits.contains(&1),
+        "walk and run rows"
+    );
+    for foot in ["FL", "FR"] {
+        let mode = ds
+            .column_f64(&format!("goal_contact0_{foot}_mode"))
+            .unwrap();
+        let z = ds
+            .column_f64(&format!("goal_contact0_{foot}_target_z"))
+            .unwrap();
+        let tts = ds
+            .column_f64(&format!("goal_contact0_{foot}_time"))
+            .unwrap();
+        assert!(mode.iter().any(|&m| m == 1.0) && mode.iter().any(|&m| m == 0.0));
+        for i in 0..mode.len() {
+            assert!((0.0..1.0).contains(&tts[i]), "time to switch {}", tts[i]);
+            if mode[i] == 1.0 {
+                assert!(
+                    z[i] < -0.15,
+                    "touchdown target z {} in the base frame",
+                    z[i]
+                );
+            }
+        }
+    }
+
+    // Eval: the expert and each policy, one row per episode of the 2 x 2 grid.
+    let evals = entries(dir.path(), "eval");
+    assert_eq!(evals.len(), 1 + 4, "expert + four policies: {evals:?}");
+    let mut expert_rows = 0;
+    for e in &evals {
+        let csv = std::fs::read_to_string(e.join("out").join("episodes.csv")).unwrap();
+        assert_eq!(csv.lines().count(), 1 + 4, "{csv}");
+        for line in csv.lines().skip(1).filter(|l| l.contains(",expert,")) {
+            expert_rows += 1;
+            assert!(line.contains(",0.5,0.5,"), "the expert survives: {line}");
+        }
+    }
+    assert_eq!(expert_rows, 4);
+
+    let view = dir.path().join("smoke_biped");
+    let report = std::fs::read_to_string(view.join("report.md")).expect("report.md");
+    assert!(
+        report.contains("con") && report.contains("vel_gait"),
+        "{report}"
+    );
+    let pngs = std::fs::read_dir(view.join("figures"))
+        .unwrap()
+        .flatten()
+        .filter(|e| e.path().extension().is_some_and(|x| x == "png"))
+        .count();
+    assert!(pngs >= 2, "{pngs} figures");
+}
