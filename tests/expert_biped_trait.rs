@@ -6,7 +6,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 use gaitlab::config::schema::{ExpertKind, ExpertSection};
-use gaitlab::expert::{build_expert, Expert};
+use gaitlab::expert::build_expert;
 use gaitlab::goal::FootSwitch;
 use gaitlab::robot::RobotDescription;
 use gaitlab::sim::{run_episode, EpisodeOptions, SimOptions, Simulator, TerminationLimits};
@@ -128,25 +128,25 @@ fn touchdown_errors(gait: &str, vx: f64, seconds: f64) -> Vec<(f64, f64)> {
         assert_eq!(goals.len(), 2);
         let base =
             Isometry3::from_parts(Translation3::from(s.base_position()), s.base_orientation());
-        for foot in 0..2 {
-            let g = goals[foot][0];
+        for (pred, foot_goals) in predicted.iter_mut().zip(&goals) {
+            let g = foot_goals[0];
             if g.in_contact_after && (0.045..0.055).contains(&g.time_to_switch) {
                 let world = base.transform_point(&g.target_base.into()).coords;
-                predicted[foot] = Some((s.t + g.time_to_switch, world));
+                *pred = Some((s.t + g.time_to_switch, world));
             }
         }
         sim.step(&cmd).unwrap();
         let st = sim.state();
         assert!(limits.check(st).is_none(), "fell at {}", st.t);
-        for foot in 0..2 {
+        for (foot, since) in airborne_since.iter_mut().enumerate() {
             if !st.contact[foot] {
-                if airborne_since[foot].is_nan() {
-                    airborne_since[foot] = st.t;
+                if since.is_nan() {
+                    *since = st.t;
                 }
                 continue;
             }
-            let was_airborne = !airborne_since[foot].is_nan() && st.t - airborne_since[foot] > 0.04;
-            airborne_since[foot] = f64::NAN;
+            let was_airborne = !since.is_nan() && st.t - *since > 0.04;
+            *since = f64::NAN;
             if was_airborne && st.t > 0.5 {
                 if let Some((t_pred, p_pred)) = predicted[foot].take() {
                     let dp = (st.foot_pos[foot] - p_pred).xy().norm();

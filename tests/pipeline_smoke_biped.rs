@@ -71,14 +71,10 @@ fn biped_smoke_runs_collect_train_eval_and_plot() {
             .column_f64(&format!("goal_contact0_{foot}_time"))
             .unwrap();
         assert!(mode.iter().any(|&m| m == 1.0) && mode.iter().any(|&m| m == 0.0));
-        for i in 0..mode.len() {
-            assert!((0.0..1.0).contains(&tts[i]), "time to switch {}", tts[i]);
-            if mode[i] == 1.0 {
-                assert!(
-                    z[i] < -0.15,
-                    "touchdown target z {} in the base frame",
-                    z[i]
-                );
+        for ((m, z), t) in mode.iter().zip(&z).zip(&tts) {
+            assert!((0.0..1.0).contains(t), "time to switch {t}");
+            if *m == 1.0 {
+                assert!(*z < -0.15, "touchdown target z {z} in the base frame");
             }
         }
     }

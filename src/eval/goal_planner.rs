@@ -16,7 +16,7 @@ use crate::sim::{Controller, RobotState};
 /// The contact planner of either expert kind.
 pub enum GoalPlanner {
     /// Go2: scheduler + footholds.
-    Quadruped(ContactPlanner),
+    Quadruped(Box<ContactPlanner>),
     /// Bolt: the DCM expert, its torques unused.
     Biped {
         /// The expert.
@@ -30,7 +30,7 @@ pub enum GoalPlanner {
 
 impl From<ContactPlanner> for GoalPlanner {
     fn from(p: ContactPlanner) -> Self {
-        GoalPlanner::Quadruped(p)
+        GoalPlanner::Quadruped(Box::new(p))
     }
 }
 

@@ -590,9 +590,9 @@ impl BipedDcmExpert {
         let t = state.t;
         let dt = (t - self.last_t).clamp(1e-4, 0.01);
         self.last_t = t;
-        for f in 0..2 {
-            if state.contact[f] {
-                self.last_contact[f] = t;
+        for (last, &c) in self.last_contact.iter_mut().zip(&state.contact) {
+            if c {
+                *last = t;
             }
         }
         if !self.stance_landed && self.grounded(self.stance, t) {
