@@ -62,7 +62,8 @@ pub struct BipedExpertOptions {
     /// Per-step integral gain on the velocity error (stepper command = command + bias): removes
     /// the steady drift the LIPM leaves on the real robot.
     pub velocity_integral: f64,
-    /// Bound of the integrated velocity bias, m/s.
+    /// Bound of the integrated velocity bias, m/s (0.3: at 0.4 the biased nominal step outran
+    /// the step-length bounds in fast running and after large command jumps).
     pub velocity_bias_limit: f64,
     /// The stepper follows a command changing at most this fast, m/s².
     pub command_acceleration: f64,
@@ -94,7 +95,7 @@ impl Default for BipedExpertOptions {
             horizon: 2,
             touchdown_depth: 0.005,
             velocity_integral: 0.15,
-            velocity_bias_limit: 0.4,
+            velocity_bias_limit: 0.3,
             command_acceleration: 1.0,
             joint_damping: 0.08,
             max_reach: 0.3,
