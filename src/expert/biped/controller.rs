@@ -4,8 +4,11 @@
 //! the stance duration (walking) or stance plus flight (running), advance the swing foot towards
 //! the moving step, and map the stance force (centroidal controller) and the swing impedance to
 //! joint torques through the foot Jacobians. The stance switches when the planned time is up
-//! (after the flight when running); gait and command changes from the schedule take effect at
-//! the next touchdown.
+//! (walking) or when the landing foot touches down after the flight (running); a stance foot
+//! that is not on the ground reaches down instead of pushing. Walking steps are planned in the
+//! trunk's yaw frame, running steps in the reference heading frame; the command keeps its
+//! direction in the reference heading frame. Gait changes (schedule or `request_gait`) take
+//! effect at the next touchdown; commands are followed through an acceleration ramp.
 
 use std::sync::Arc;
 
