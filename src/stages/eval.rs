@@ -12,8 +12,9 @@ use serde_json::json;
 use crate::config::schema::{ActionKind, EvalGrid, ExpertSection, GoalSpec};
 use crate::config::Resolved;
 use crate::engine::stage::{Stage, StageContext, StageError, StageInstance, Summary};
+use crate::eval::GoalPlanner;
 use crate::eval::{expand_grid, in_range, scaled_error, EpisodeSpec, PolicyController};
-use crate::expert::{build_expert, build_planner};
+use crate::expert::build_expert;
 use crate::policy::Policy;
 use crate::robot::RobotDescription;
 use crate::sim::{
@@ -153,7 +154,8 @@ pub fn build_policy_controller(
         })
         .max()
         .unwrap_or(1);
-    let planner = build_planner(desc, expert, &spec.gait, cmd, k).map_err(|e| e.to_string())?;
+    let planner =
+        GoalPlanner::build(desc, expert, &spec.gait, cmd, k).map_err(|e| e.to_string())?;
     let schema = dataset_schema(desc, gaits).map_err(|e| e.to_string())?;
     let actuation = match action {
         ActionKind::Pd => Actuation::Pd {

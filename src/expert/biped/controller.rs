@@ -4,8 +4,11 @@
 //! the stance duration (walking) or stance plus flight (running), advance the swing foot towards
 //! the moving step, and map the stance force (centroidal controller) and the swing impedance to
 //! joint torques through the foot Jacobians. The stance switches when the planned time is up
-//! (after the flight when running); gait and command changes from the schedule take effect at
-//! the next touchdown.
+//! (walking) or when the landing foot touches down after the flight (running); a stance foot
+//! that is not on the ground reaches down instead of pushing. Walking steps are planned in the
+//! trunk's yaw frame, running steps in the reference heading frame; the command keeps its
+//! direction in the reference heading frame. Gait changes (schedule or `request_gait`) take
+//! effect at the next touchdown; commands are followed through an acceleration ramp.
 
 use std::sync::Arc;
 
@@ -25,7 +28,7 @@ use crate::robot::{
 use crate::sim::{Controller, RobotState};
 
 /// A command segment: from time `t` on, this gait and velocity.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct GaitCommand {
     /// Start time of the segment, s (episode time).
     pub t: f64,
@@ -48,6 +51,9 @@ pub struct BipedExpertOptions {
     pub weights: StepperWeights,
     /// Centroidal controller gains.
     pub centroidal: CentroidalGains,
+    /// Centroidal gains while running: a weak yaw hold (the short stances and flights let the
+    /// trunk spin, which a heading-frame stepper cannot follow) and a softer moment weight.
+    pub centroidal_run: CentroidalGains,
     /// Swing-foot impedance.
     pub swing: ImpedanceGains,
     /// Torque limit per joint, Nm (applied on top of the URDF effort limits).
@@ -59,10 +65,19 @@ pub struct BipedExpertOptions {
     /// Per-step integral gain on the velocity error (stepper command = command + bias): removes
     /// the steady drift the LIPM leaves on the real robot.
     pub velocity_integral: f64,
-    /// Bound of the integrated velocity bias, m/s.
+    /// Bound of the integrated velocity bias, m/s (0.3: at 0.4 the biased nominal step outran
+    /// the step-length bounds in fast running and after large command jumps).
     pub velocity_bias_limit: f64,
     /// The stepper follows a command changing at most this fast, m/s².
     pub command_acceleration: f64,
+    /// Joint damping of unloaded legs, N·m·s/rad (the light shank needs it at 1 kHz).
+    pub joint_damping: f64,
+    /// Largest horizontal distance of a swing target from its hip, m.
+    pub max_reach: f64,
+    /// Plan walking steps in the trunk's yaw frame (command rotated into it) rather than in
+    /// the reference heading frame (running always uses the reference heading: its short
+    /// stances cannot follow a yawing trunk; grid 70 % vs 96 %).
+    pub walk_in_trunk_frame: bool,
 }
 
 impl Default for BipedExpertOptions {
@@ -72,13 +87,22 @@ impl Default for BipedExpertOptions {
             run: GaitParams::running(),
             weights: StepperWeights::default(),
             centroidal: CentroidalGains::default(),
+            centroidal_run: CentroidalGains {
+                kb: [30.0, 5.0, 1.0],
+                db: [1.5, 1.2, 0.1],
+                moment_weight: 30.0,
+                ..CentroidalGains::default()
+            },
             swing: ImpedanceGains::swing(),
             torque_limit: 1000.0,
             horizon: 2,
             touchdown_depth: 0.005,
             velocity_integral: 0.15,
-            velocity_bias_limit: 0.4,
+            velocity_bias_limit: 0.3,
             command_acceleration: 1.0,
+            joint_damping: 0.08,
+            max_reach: 0.3,
+            walk_in_trunk_frame: true,
         }
     }
 }
@@ -89,6 +113,13 @@ struct Swing {
     trajectory: SwingTrajectory,
     start_t: f64,
 }
+
+/// A contact flag counts for this long after it was last seen, s.
+const CONTACT_MEMORY: f64 = 0.004;
+/// A flight lasts at most this much longer than planned before the stance switches anyway, s.
+const LANDING_TIMEOUT: f64 = 0.08;
+/// An unloaded stance foot reaches this far below its contact height, m.
+const REACH_DEPTH: f64 = 0.02;
 
 /// The DCM stepping expert for Bolt.
 pub struct BipedDcmExpert {
@@ -122,6 +153,29 @@ pub struct BipedDcmExpert {
     step_start_com: Vector3<f64>,
     velocity_bias: [f64; 2],
     ramped: [f64; 2],
+    /// Last time each foot reported contact (contact flags flicker for a tick or two).
+    last_contact: [f64; 2],
+    /// Reference heading, rad: the stepper's frame and the trunk's yaw target (the measured yaw
+    /// drifts with the swing-leg reaction; steering by it would turn the walk).
+    heading: f64,
+    /// Commanded yaw rate, rad/s.
+    yaw_rate: f64,
+    /// The command (without bias) in the stepper's frame at the last tick.
+    step_command: [f64; 2],
+    /// COM height at the last take-off, m.
+    takeoff_com_z: f64,
+    /// Expected landing time of the current flight, s.
+    landing_estimate: f64,
+    /// Gait requests (time, gait) not yet due, in time order.
+    requests: Vec<(f64, BipedGait)>,
+    /// The published plan in world terms: per foot, (in contact after, target, absolute time).
+    published: Vec<Vec<(bool, Vector3<f64>, f64)>>,
+    /// Stepper solve times, µs.
+    solve_us: Vec<f64>,
+    /// Stepper solves that failed (the previous plan was kept).
+    solve_failures: usize,
+    /// Whether the current stance foot has touched down since the stance began.
+    stance_landed: bool,
 }
 
 impl std::fmt::Debug for BipedDcmExpert {
@@ -226,6 +280,17 @@ impl BipedDcmExpert {
             step_start_com: Vector3::zeros(),
             velocity_bias: [0.0; 2],
             ramped: [0.0; 2],
+            last_contact: [f64::NEG_INFINITY; 2],
+            heading: 0.0,
+            yaw_rate: 0.0,
+            step_command: [0.0; 2],
+            takeoff_com_z: 0.0,
+            landing_estimate: 0.0,
+            requests: Vec::new(),
+            published: vec![Vec::new(), Vec::new()],
+            solve_us: Vec::new(),
+            solve_failures: 0,
+            stance_landed: false,
             data,
             model,
         })
@@ -236,6 +301,68 @@ impl BipedDcmExpert {
     /// The active gait.
     pub fn gait(&self) -> BipedGait {
         self.gait
+    }
+
+    /// Sets the commanded velocity (vx, vy in the reference heading frame, m/s) and yaw rate
+    /// (rad/s); the stepper follows it at `command_acceleration`.
+    pub fn set_command(&mut self, vx: f64, vy: f64, yaw_rate: f64) {
+        self.command = [vx, vy];
+        self.yaw_rate = yaw_rate;
+    }
+
+    /// Requests `gait` from time `t` on; it takes over at the first touchdown after `t`.
+    pub fn request_gait(&mut self, t: f64, gait: BipedGait) {
+        self.requests.push((t, gait));
+        self.requests.sort_by(|a, b| a.0.total_cmp(&b.0));
+    }
+
+    /// The gait that runs after the pending switch, if one is pending.
+    pub fn pending_gait(&self) -> Option<BipedGait> {
+        self.pending_gait
+    }
+
+    /// The published plan as seen from `state`: the next `k` switches of each foot, targets
+    /// in `state`'s base frame and times from `state.t` (the last published switch repeats
+    /// when the plan is shorter than `k`).
+    pub fn switches_at(&self, state: &RobotState, k: usize, out: &mut Vec<Vec<FootSwitch>>) {
+        out.resize(2, Vec::new());
+        let base = state.base_position();
+        let rot = state.base_orientation();
+        for (foot, dst) in out.iter_mut().enumerate() {
+            dst.clear();
+            let plan = &self.published[foot];
+            for j in 0..k {
+                let Some(&(contact, target, at)) = plan.get(j).or(plan.last()) else {
+                    dst.push(FootSwitch::default());
+                    continue;
+                };
+                let b = if contact {
+                    let b = rot.inverse() * (target - base);
+                    [b.x, b.y, b.z]
+                } else {
+                    [0.0; 3]
+                };
+                dst.push(FootSwitch {
+                    in_contact_after: contact,
+                    target_base: b,
+                    time_to_switch: (at - state.t).max(0.0),
+                });
+            }
+        }
+    }
+
+    /// Stepper statistics: (solves, failures, median µs, p99 µs).
+    pub fn solve_stats(&self) -> (usize, usize, f64, f64) {
+        let mut t = self.solve_us.clone();
+        t.sort_by(f64::total_cmp);
+        let pick = |p: f64| {
+            if t.is_empty() {
+                0.0
+            } else {
+                t[((t.len() - 1) as f64 * p).round() as usize]
+            }
+        };
+        (t.len(), self.solve_failures, pick(0.5), pick(0.99))
     }
 
     /// The commanded velocity (vx, vy), heading frame.
@@ -282,6 +409,13 @@ impl BipedDcmExpert {
     }
 
     fn apply_schedule(&mut self, t: f64) {
+        while let Some(&(tr, g)) = self.requests.first() {
+            if tr > t + 1e-9 {
+                break;
+            }
+            self.requests.remove(0);
+            self.pending_gait = (g != self.gait).then_some(g);
+        }
         while self.next_segment < self.schedule.len() && self.schedule[self.next_segment].t <= t {
             let seg = self.schedule[self.next_segment];
             self.command = [seg.vx, seg.vy];
@@ -298,6 +432,7 @@ impl BipedDcmExpert {
         let old = self.stance;
         self.stance = 1 - old;
         self.stance_foot = state.foot_pos[self.stance];
+        self.stance_landed = self.grounded(self.stance, t);
         self.step_start = t;
         if self.flight_start.take().is_none() {
             // Walking: the old stance foot lifts off now; when running it left at take-off.
@@ -307,7 +442,7 @@ impl BipedDcmExpert {
             };
         }
         if span > 0.05 {
-            let yaw = state.base_rpy().z;
+            let yaw = self.heading;
             let avg =
                 nalgebra::Rotation2::new(-yaw) * ((self.com - self.step_start_com).xy() / span);
             let lim = self.options.velocity_bias_limit;
@@ -323,6 +458,41 @@ impl BipedDcmExpert {
         }
         self.plan = None;
         self.steps_taken += 1;
+    }
+
+    /// Whether `foot` touched the ground within the last few ticks.
+    fn grounded(&self, foot: usize, t: f64) -> bool {
+        t - self.last_contact[foot] < CONTACT_MEMORY
+    }
+
+    /// Where the swing foot `foot` is sent: the planned step, but never beyond the leg's reach
+    /// (a stretched leg is singular and the Cartesian impedance would spin its light links up).
+    fn swing_target(
+        &self,
+        plan: &StepSolution,
+        base: Vector3<f64>,
+        yaw: f64,
+        p: &GaitParams,
+        foot: usize,
+    ) -> Vector2<f64> {
+        let side = if foot == 0 { 1.0 } else { -1.0 };
+        let hip =
+            base.xy() + nalgebra::Rotation2::new(yaw) * Vector2::new(0.0, side * p.lateral_offset);
+        let d = plan.step - hip;
+        let reach = self.options.max_reach;
+        if d.norm() > reach {
+            hip + d * (reach / d.norm())
+        } else {
+            plan.step
+        }
+    }
+
+    /// Gravity compensation and joint damping of a leg that carries no load.
+    fn add_free_leg_terms(&self, foot: usize, v: &nalgebra::DVector<f64>, tau: &mut [f64]) {
+        let off = self.model.joint_v_offset();
+        for &c in &self.leg_joints[foot] {
+            tau[c - off] += self.gravity[c] - self.options.joint_damping * v[c];
+        }
     }
 
     fn ground_height(&self) -> f64 {
@@ -362,14 +532,18 @@ impl BipedDcmExpert {
         for s in self.switches.iter_mut() {
             s.clear();
         }
+        for s in self.published.iter_mut() {
+            s.clear();
+        }
         let Some(plan) = self.plan else { return };
+        let first_target = self.swing_target(&plan, base, yaw, &p, 1 - self.stance);
         let t_step = t - self.step_start;
         let (mut liftoff, mut landing) = match self.flight_start {
-            Some(f0) => (-1.0, plan.flight - (t - f0)),
+            Some(_) => (-1.0, self.landing_estimate - t),
             None => (plan.duration - t_step, plan.duration - t_step + plan.flight),
         };
         let mut stance = self.stance;
-        let mut target = plan.step;
+        let mut target = first_target;
         let heading = nalgebra::Rotation2::new(yaw);
         let flight_nom = if p.has_flight() { p.flight } else { 0.0 };
         let z = self.foot_radius;
@@ -380,6 +554,7 @@ impl BipedDcmExpert {
                     target_base: [0.0; 3],
                     time_to_switch: liftoff,
                 });
+                self.published[stance].push((false, Vector3::zeros(), t + liftoff));
             }
             let other = 1 - stance;
             if self.switches[other].len() < horizon {
@@ -388,10 +563,20 @@ impl BipedDcmExpert {
                     target_base: to_base(target, z),
                     time_to_switch: landing.max(0.0),
                 });
+                self.published[other].push((
+                    true,
+                    Vector3::new(target.x, target.y, z),
+                    t + landing.max(0.0),
+                ));
             }
             // The following step is taken as nominal.
-            let (step, _) =
-                nominal_offset(&p, other == 0, self.ramped, p.tau_nominal(), flight_nom);
+            let (step, _) = nominal_offset(
+                &p,
+                other == 0,
+                self.step_command,
+                p.tau_nominal(),
+                flight_nom,
+            );
             target += heading * step;
             liftoff = landing.max(0.0) + p.stance;
             landing = liftoff + flight_nom;
@@ -409,6 +594,17 @@ impl BipedDcmExpert {
         let t = state.t;
         let dt = (t - self.last_t).clamp(1e-4, 0.01);
         self.last_t = t;
+        for (last, &c) in self.last_contact.iter_mut().zip(&state.contact) {
+            if c {
+                *last = t;
+            }
+        }
+        if !self.stance_landed && self.grounded(self.stance, t) {
+            // The step was planned from where the foot was at the switch; re-anchor the
+            // stepper at the actual touchdown point.
+            self.stance_landed = true;
+            self.stance_foot = state.foot_pos[self.stance];
+        }
         self.apply_schedule(t);
         let dv = self.options.command_acceleration * dt;
         for i in 0..2 {
@@ -422,7 +618,23 @@ impl BipedDcmExpert {
         let com = com_from_placements(&self.model, &self.data);
         self.com = com;
         let rot: UnitQuaternion<f64> = state.base_orientation();
-        let yaw = rot.euler_angles().2;
+        self.heading += self.yaw_rate * dt;
+        // Steps are planned in the trunk's heading frame, so that the nominal stance width
+        // stays under the hips whatever the trunk yaw; the command keeps its direction in the
+        // reference heading frame (the trunk may yaw, the walk does not turn).
+        let yaw = if self.options.walk_in_trunk_frame && self.gait == BipedGait::Walk {
+            rot.euler_angles().2
+        } else {
+            self.heading
+        };
+        let to_step_frame = nalgebra::Rotation2::new(self.heading - yaw);
+        let cmd = to_step_frame
+            * Vector2::new(
+                self.ramped[0] + self.velocity_bias[0],
+                self.ramped[1] + self.velocity_bias[1],
+            );
+        let nominal_cmd = to_step_frame * Vector2::new(self.ramped[0], self.ramped[1]);
+        self.step_command = [nominal_cmd.x, nominal_cmd.y];
         let base = state.base_position();
         let base_vel = state.base_linear_velocity_world();
         let omega_world = state.base_angular_velocity_world();
@@ -437,17 +649,28 @@ impl BipedDcmExpert {
                 com_velocity: com_vel.xy(),
                 yaw,
                 stance_is_left: self.stance == 0,
-                command: [
-                    self.ramped[0] + self.velocity_bias[0],
-                    self.ramped[1] + self.velocity_bias[1],
-                ],
+                command: [cmd.x, cmd.y],
                 gait: p,
             };
-            let sol = self.stepper.solve(&input)?;
+            let started = std::time::Instant::now();
+            let solved = self.stepper.solve(&input);
+            self.solve_us.push(started.elapsed().as_secs_f64() * 1e6);
+            // A failed solve (rare: iteration limit on a far-off state) keeps the last plan of
+            // this step rather than ending the episode.
+            let sol = match (solved, self.plan) {
+                (Ok(sol), _) => sol,
+                (Err(_), Some(prev)) => {
+                    self.solve_failures += 1;
+                    prev
+                }
+                (Err(e), None) => return Err(e),
+            };
             self.plan = Some(sol);
             if t_step + 0.5 * dt >= sol.duration {
                 if p.has_flight() && sol.flight > 0.02 {
                     self.flight_start = Some(t);
+                    self.takeoff_com_z = com.z;
+                    self.landing_estimate = t + sol.flight;
                     let old = self.stance;
                     self.swings[old] = Swing {
                         trajectory: SwingTrajectory::start(state.foot_pos[old], p.swing_apex),
@@ -461,14 +684,20 @@ impl BipedDcmExpert {
         } else if let (Some(f0), Some(plan)) = (self.flight_start, self.plan) {
             let other = 1 - self.stance;
             let elapsed = t - f0;
-            if elapsed + 0.5 * dt >= plan.flight
-                || (state.contact[other] && elapsed > 0.5 * plan.flight)
+            // Land on contact, not on the clock: a take-off off its planned speed lands early
+            // or late, and a stance started in the air pushes the leg against nothing.
+            if (state.contact[other] && elapsed > 0.3 * plan.flight)
+                || elapsed + 0.5 * dt >= plan.flight + LANDING_TIMEOUT
             {
                 self.switch_stance(state, t);
                 return self.step(state, tau);
             }
         }
         p = self.params();
+        self.centroidal.gains = match self.gait {
+            BipedGait::Walk => self.options.centroidal,
+            BipedGait::Run => self.options.centroidal_run,
+        };
         let plan = self.plan.ok_or_else(|| BipedError::Solve {
             t,
             status: "no plan".into(),
@@ -478,9 +707,25 @@ impl BipedDcmExpert {
             *x = 0.0;
         }
         let ground = self.ground_height();
-        let upright = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
+        let upright = UnitQuaternion::from_euler_angles(0.0, 0.0, self.heading);
         let swing_foot = 1 - self.stance;
         let step_end = self.step_start + plan.duration;
+        if self.flight_start.is_some() {
+            // Ballistic COM: the foot lands when the COM is back at its take-off height. The
+            // take-off speed rarely matches the plan exactly; the clock would mislead the
+            // published switch time.
+            let g = crate::robot::GRAVITY;
+            let dz = com.z - self.takeoff_com_z;
+            let disc = com_vel.z * com_vel.z + 2.0 * g * dz;
+            let left = if disc > 0.0 {
+                ((com_vel.z + disc.sqrt()) / g).max(0.0)
+            } else {
+                0.0
+            };
+            self.landing_estimate = t + left;
+        }
+        // The swing keeps the planned flight (landing on the estimate instead made running
+        // collapse: grid 96 % -> 43 %); only the published switch time uses the estimate.
         let landing_t = match self.flight_start {
             Some(f0) => f0 + plan.flight,
             None => step_end + plan.flight,
@@ -489,7 +734,22 @@ impl BipedDcmExpert {
             frame_jacobian_into(&self.model, &self.data, self.feet[foot], &mut self.jacobian);
             let foot_pos = self.data.frame_position(self.feet[foot]);
             let airborne_stance = foot == self.stance && self.flight_start.is_some();
-            if foot == self.stance && !airborne_stance {
+            let unloaded_stance =
+                foot == self.stance && !airborne_stance && !self.grounded(foot, t);
+            if unloaded_stance {
+                // Stance foot off the ground (not yet landed, or bounced): a stance force would
+                // spin the light leg up; reach down to the stance point instead.
+                let target =
+                    Vector3::new(self.stance_foot.x, self.stance_foot.y, ground - REACH_DEPTH);
+                let rel = foot_pos - base;
+                let rel_vel = self.leg_velocity(foot, v);
+                let force = self
+                    .options
+                    .swing
+                    .force(target - base - rel, -base_vel - rel_vel);
+                self.leg_torques(foot, force, tau);
+                self.add_free_leg_terms(foot, v, tau);
+            } else if foot == self.stance && !airborne_stance {
                 let (z_d, vz_d, az_d) = if p.has_flight() {
                     // Compress and extend so that take-off reaches the vertical speed of the
                     // planned flight: z = z0 − δ sin(πs), δπ/T = g t_f / 2.
@@ -525,7 +785,8 @@ impl BipedDcmExpert {
                 self.leg_torques(foot, -grf, tau);
             } else {
                 let (target, end_t) = if foot == swing_foot {
-                    (Vector3::new(plan.step.x, plan.step.y, ground), landing_t)
+                    let step = self.swing_target(&plan, base, yaw, &p, foot);
+                    (Vector3::new(step.x, step.y, ground), landing_t)
                 } else {
                     // Airborne former stance foot: tuck under its hip until it gets a step.
                     let side = if foot == 0 { 1.0 } else { -1.0 };
@@ -549,10 +810,7 @@ impl BipedDcmExpert {
                     .swing
                     .force(desired_rel - rel, desired_vel - rel_vel);
                 self.leg_torques(foot, force, tau);
-                let off = self.model.joint_v_offset();
-                for &c in &self.leg_joints[foot] {
-                    tau[c - off] += self.gravity[c];
-                }
+                self.add_free_leg_terms(foot, v, tau);
             }
         }
         for (x, lim) in tau.iter_mut().zip(&self.torque_limits) {
@@ -578,6 +836,9 @@ impl Controller for BipedDcmExpert {
             self.command = [first.vx, first.vy];
         }
         self.steps_taken = 0;
+        self.last_contact = [f64::NEG_INFINITY; 2];
+        self.heading = state.base_rpy().z;
+        self.stance_landed = false;
         self.velocity_bias = [0.0; 2];
         self.ramped = [0.0; 2];
         self.com = crate::robot::center_of_mass(&self.model, &mut self.data, &state.q);

@@ -10,9 +10,14 @@
 //! - [`SwingTrajectory`]: quintic swing to a moving target with a fixed apex.
 //! - [`CentroidalController`], [`ImpedanceGains`]: stance force and joint torques.
 //! - [`BipedDcmExpert`]: the `sim::Controller`, with [`GaitCommand`] schedules and a published
-//!   plan ([`BipedDcmExpert::switches`], [`BipedDcmExpert::phase`]).
-//! - [`run_grid`], [`GridRow`]: survival and velocity error over a command grid.
+//!   plan ([`BipedDcmExpert::switches`], [`BipedDcmExpert::switches_at`],
+//!   [`BipedDcmExpert::phase`]); also a [`crate::expert::Expert`] (`set_command`,
+//!   `request_gait` walk ↔ run at any time, taking over at the next touchdown, `goal_switches`,
+//!   `gait_phase`, `stats`).
+//! - [`run_grid`], [`GridRow`]: survival and velocity error over a command grid;
+//!   [`switch_sequences`] (Table II walk/run sequences) and [`polar_walk`] (36 directions).
 
+mod as_expert;
 mod centroidal;
 mod controller;
 mod dcm_stepper;
@@ -27,6 +32,9 @@ pub use controller::{BipedDcmExpert, BipedExpertOptions, GaitCommand};
 pub use dcm_stepper::{nominal_offset, DcmStepper, StepSolution, StepperInput, StepperWeights};
 pub use error::BipedError;
 pub use gait::{BipedGait, GaitParams};
-pub use grid::{grid_commands, run_expert_episode, run_grid, GridRow};
+pub use grid::{
+    grid_commands, polar_walk, run_expert_episode, run_grid, sample_sequence, switch_sequences,
+    GridRow, PolarRow, SequenceRow,
+};
 pub use impedance::ImpedanceGains;
 pub use swing::SwingTrajectory;
