@@ -70,7 +70,7 @@ fn biped_smoke_runs_collect_train_eval_and_plot() {
         let tts = ds
             .column_f64(&format!("goal_contact0_{foot}_time"))
             .unwrap();
-        assert!(mode.iter().any(|&m| m == 1.0) && mode.iter().any(|&m| m == 0.0));
+        assert!(mode.contains(&1.0) && mode.contains(&0.0));
         for ((m, z), t) in mode.iter().zip(&z).zip(&tts) {
             assert!((0.0..1.0).contains(t), "time to switch {t}");
             if *m == 1.0 {

@@ -357,8 +357,8 @@ impl QuadrupedMpcExpert {
         let sched = horizon_schedule(scheduler, t, n, dt);
         for k in 0..n {
             let tk = t + (k as f64 + 0.5) * dt;
-            for i in 0..nf {
-                let p = touchdowns[i]
+            for (i, tds) in touchdowns.iter().enumerate().take(nf) {
+                let p = tds
                     .iter()
                     .rfind(|td| td.time <= tk)
                     .map(|td| td.pos)
