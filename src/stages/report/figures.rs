@@ -252,7 +252,8 @@ impl Drawer<'_> {
             },
             HeatmapRow {
                 metric: "T_surv [s]".to_string(),
-                colormap: Colormap::ViridisReversed,
+                // As the paper's Fig. 6: yellow = survived long, purple = fell early.
+                colormap: Colormap::Viridis,
                 range: Some((0.0, t_max)),
                 panels: policies.iter().map(|p| panel(p, |e| e.t_surv)).collect(),
             },
