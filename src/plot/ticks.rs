@@ -43,7 +43,12 @@ pub(crate) fn format_value(v: f64) -> String {
     } else {
         (1.0 - a.log10().floor()).clamp(0.0, 6.0) as usize
     };
-    format_tick(v, decimals)
+    // Rounded, unlike ticks: a bar of 66.666… % reads "67", not "66.666667".
+    let s = format!("{v:.decimals$}");
+    match s.strip_prefix('-') {
+        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),
+        _ => s,
+    }
 }
 
 /// Powers of ten as "1e-3", other values in plain notation (log-axis labels).
@@ -93,4 +98,19 @@ pub(crate) fn nice_ceiling(v: f64) -> f64 {
         .map(|m| m * magnitude)
         .find(|s| *s >= v * (1.0 - 1e-12))
         .unwrap_or(10.0 * magnitude)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bar_values_are_rounded_to_two_significant_digits() {
+        assert_eq!(format_value(66.666_666_7), "67");
+        assert_eq!(format_value(8.333_333), "8.3");
+        assert_eq!(format_value(0.123_456), "0.12");
+        assert_eq!(format_value(-0.000_4), "-0.00040");
+        assert_eq!(format_value(100.0), "100");
+        assert_eq!(format_value(f64::NAN), "–");
+    }
 }
