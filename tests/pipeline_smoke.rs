@@ -6,33 +6,11 @@ use std::path::{Path, PathBuf};
 use gaitlab::cli::{execute, pipeline::pipeline};
 use gaitlab::dataset::Dataset;
 
-fn run(results: &Path, extra: &[&str]) -> String {
-    let mut args = vec![
-        "gaitlab".to_string(),
-        "--results".into(),
-        results.display().to_string(),
-        "run".into(),
-        "experiments/smoke.toml".into(),
-        "--no-progress".into(),
-    ];
-    args.extend(extra.iter().map(|s| s.to_string()));
-    let mut out = Vec::new();
-    execute(args, &pipeline(), &mut out)
-        .unwrap_or_else(|e| panic!("smoke run failed: {e}\n{}", String::from_utf8_lossy(&out)));
-    String::from_utf8_lossy(&out).into_owned()
-}
+mod common;
+use common::entries;
 
-fn entries(results: &Path, stage: &str) -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(results.join("cache").join(stage))
-        .map(|d| {
-            d.filter_map(|e| e.ok())
-                .map(|e| e.path())
-                .filter(|p| p.join("manifest.json").exists())
-                .collect()
-        })
-        .unwrap_or_default();
-    v.sort();
-    v
+fn run(results: &Path, extra: &[&str]) -> String {
+    common::run_experiment(results, "experiments/smoke.toml", extra)
 }
 
 fn dataset(results: &Path) -> Dataset {
@@ -187,7 +165,19 @@ fn walk(dir: &Path) -> Vec<PathBuf> {
 #[test]
 fn dataset_has_the_documented_schema_and_contact_goals_match_contact_flags() {
     let dir = tempfile::tempdir().unwrap();
-    run(dir.path(), &["--only", "collect"]);
+    // Plan fidelity is a property of the undisturbed expert: pushes and torque noise (on in the
+    // base config) legitimately move touchdowns off the plan, by amounts that depend on the draw.
+    run(
+        dir.path(),
+        &[
+            "--only",
+            "collect",
+            "--set",
+            "rollout.pushes.probability=0.0",
+            "--set",
+            "rollout.action_noise.torque_fraction=0.0",
+        ],
+    );
     let ds = dataset(dir.path());
     let schema = ds.schema();
     assert_eq!(schema.n_joints(), 12);

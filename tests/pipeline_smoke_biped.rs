@@ -2,44 +2,15 @@
 //! DCM expert collects walk/run data with switches, policies train and run in closed loop
 //! with the stepper as their contact planner, and the report and figures come out.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use gaitlab::cli::{execute, pipeline::pipeline};
 use gaitlab::dataset::Dataset;
 
-fn run(results: &Path) -> String {
-    let args: Vec<String> = [
-        "gaitlab",
-        "--results",
-        &results.display().to_string(),
-        "run",
-        "experiments/smoke_biped.toml",
-        "--no-progress",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    let mut out = Vec::new();
-    execute(args, &pipeline(), &mut out).unwrap_or_else(|e| {
-        panic!(
-            "biped smoke run failed: {e}\n{}",
-            String::from_utf8_lossy(&out)
-        )
-    });
-    String::from_utf8_lossy(&out).into_owned()
-}
+mod common;
+use common::entries;
 
-fn entries(results: &Path, stage: &str) -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(results.join("cache").join(stage))
-        .map(|d| {
-            d.filter_map(|e| e.ok())
-                .map(|e| e.path())
-                .filter(|p| p.join("manifest.json").exists())
-                .collect()
-        })
-        .unwrap_or_default();
-    v.sort();
-    v
+fn run(results: &Path) -> String {
+    common::run_experiment(results, "experiments/smoke_biped.toml", &[])
 }
 
 #[test]

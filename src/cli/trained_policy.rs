@@ -59,17 +59,13 @@ impl TrainedPolicy {
         let blocks = info
             .blocks
             .iter()
-            .map(|b| match b.as_str() {
-                "contact" => Ok(GoalBlock::Contact {
-                    horizon: info.contact_horizon as usize,
-                }),
-                "velocity" => Ok(GoalBlock::Velocity),
-                "gait" => Ok(GoalBlock::Gait),
-                "phase" => Ok(GoalBlock::Phase),
-                other => Err(CliError::Input(format!(
-                    "{}: unknown goal block `{other}` (expected contact, velocity, gait, phase)",
-                    info_path.display()
-                ))),
+            .map(|b| {
+                GoalBlock::parse(b, info.contact_horizon as usize).ok_or_else(|| {
+                    CliError::Input(format!(
+                        "{}: unknown goal block `{b}` (expected contact, velocity, gait, phase)",
+                        info_path.display()
+                    ))
+                })
             })
             .collect::<Result<_, _>>()?;
         let policy = Policy::load(&dir.join(POLICY_DIR))
@@ -224,15 +220,8 @@ impl Controller for ShadowedPolicy {
         b.1 += 1;
         b.2 += scale;
         if self.expert_drives {
-            match &self.actuation {
-                Actuation::Torque => command.copy_from_slice(&self.tau_expert),
-                // The target that makes the simulator's PD law produce the expert's torque.
-                Actuation::Pd { kp, kd } => {
-                    for i in 0..nj {
-                        command[i] = self.q[i] + (self.tau_expert[i] + kd[i] * self.qd[i]) / kp[i];
-                    }
-                }
-            }
+            self.actuation
+                .command_for(&self.tau_expert, &self.q, &self.qd, command);
         }
         Ok(())
     }

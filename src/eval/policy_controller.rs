@@ -82,14 +82,7 @@ impl PolicyController {
                 .request_switch(*t, g, nf)
                 .map_err(PolicyControllerError::Gait)?;
         }
-        let contact_k = blocks
-            .iter()
-            .map(|b| match b {
-                GoalBlock::Contact { horizon } => *horizon,
-                _ => 0,
-            })
-            .max()
-            .unwrap_or(0);
+        let contact_k = GoalBlock::contact_horizon(&blocks);
         let n_state = state_width(schema.n_joints(), nf);
         let width = policy.input_width();
         let out = policy.output_width();

@@ -53,6 +53,18 @@ impl GoalBlock {
         }
     }
 
+    /// Contact switches per foot that `blocks` read (0 when none has a contact block).
+    pub fn contact_horizon(blocks: &[GoalBlock]) -> usize {
+        blocks
+            .iter()
+            .map(|b| match b {
+                GoalBlock::Contact { horizon } => *horizon,
+                _ => 0,
+            })
+            .max()
+            .unwrap_or(0)
+    }
+
     /// The block's short name.
     pub fn name(&self) -> &'static str {
         match self {

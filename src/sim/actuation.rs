@@ -20,6 +20,19 @@ pub enum Actuation {
 }
 
 impl Actuation {
+    /// The command that makes [`Actuation::torques`] produce `tau` (unclamped) at (q, q̇):
+    /// `tau` itself, or the PD target `q + (tau + kd q̇) / kp`.
+    pub fn command_for(&self, tau: &[f64], q: &[f64], qd: &[f64], out: &mut [f64]) {
+        match self {
+            Actuation::Torque => out.copy_from_slice(tau),
+            Actuation::Pd { kp, kd } => {
+                for i in 0..out.len() {
+                    out[i] = q[i] + (tau[i] + kd[i] * qd[i]) / kp[i];
+                }
+            }
+        }
+    }
+
     /// Turns a command into torques for the current joint state, clamped to `limits`.
     pub fn torques(&self, command: &[f64], q: &[f64], qd: &[f64], limits: &[f64], out: &mut [f64]) {
         match self {
@@ -75,5 +88,24 @@ mod tests {
         act.torques(&[0.5, 0.0], &[0.0, 0.1], &[0.0, 2.0], &[100.0; 2], &mut out);
         assert!((out[0] - 10.0).abs() < 1e-12);
         assert!((out[1] - (-2.0 - 2.0)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn command_for_inverts_torques() {
+        let (q, qd, tau) = ([0.3, -1.2], [0.5, -2.0], [4.0, -7.5]);
+        for act in [
+            Actuation::Torque,
+            Actuation::Pd {
+                kp: vec![3.0, 12.0],
+                kd: vec![4.0, 0.5],
+            },
+        ] {
+            let (mut cmd, mut out) = ([0.0; 2], [0.0; 2]);
+            act.command_for(&tau, &q, &qd, &mut cmd);
+            act.torques(&cmd, &q, &qd, &[100.0; 2], &mut out);
+            for j in 0..2 {
+                assert!((out[j] - tau[j]).abs() < 1e-12, "{act:?}: {out:?}");
+            }
+        }
     }
 }

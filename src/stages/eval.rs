@@ -146,14 +146,8 @@ pub fn build_policy_controller(
     spec: &EpisodeSpec,
 ) -> Result<(PolicyController, Actuation), String> {
     let cmd = [spec.vx, spec.vy, 0.0];
-    let k = blocks
-        .iter()
-        .map(|b| match b {
-            crate::goal::GoalBlock::Contact { horizon } => *horizon,
-            _ => 1,
-        })
-        .max()
-        .unwrap_or(1);
+    // The planner publishes at least one switch per foot (the contact flags need it).
+    let k = crate::goal::GoalBlock::contact_horizon(blocks).max(1);
     let planner =
         GoalPlanner::build(desc, expert, &spec.gait, cmd, k).map_err(|e| e.to_string())?;
     let schema = dataset_schema(desc, gaits).map_err(|e| e.to_string())?;
