@@ -140,3 +140,33 @@ fn eval_sweeps_expand_inclusively_and_subset_mirrors_the_config() {
     assert_eq!(r.provenance.get("eval.0.vx.step"), step);
     assert!(s.get("rollout").is_none());
 }
+
+#[test]
+fn the_biped_experiments_declare_the_four_paper_policies_with_the_next_touchdown_block() {
+    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments");
+    for file in [
+        "biped_base.toml",
+        "biped_in_distribution.toml",
+        "smoke_biped.toml",
+    ] {
+        let r = load(&base.join(file), &[]).unwrap();
+        let g = &r.config.goals;
+        let names: Vec<&str> = g.keys().map(String::as_str).collect();
+        assert_eq!(names, ["con", "con_gait", "vel_con", "vel_gait"], "{file}");
+        use GoalBlock::*;
+        assert_eq!(g["con"].blocks, vec![NextTouchdown], "{file}");
+        assert_eq!(g["con_gait"].blocks, vec![NextTouchdown, Gait], "{file}");
+        assert_eq!(g["vel_gait"].blocks, vec![Velocity, Gait, Phase], "{file}");
+        assert_eq!(g["vel_con"].blocks, vec![Velocity, NextTouchdown], "{file}");
+    }
+    // An unknown block name lists the accepted ones, the new one among them.
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("bad.toml");
+    std::fs::write(
+        &f,
+        "[experiment]\nname = \"bad\"\n[goals]\nc = { blocks = [\"next_touchdwn\"] }\n",
+    )
+    .unwrap();
+    let err = load(&f, &[]).unwrap_err().to_string();
+    assert!(err.contains("next_touchdown"), "{err}");
+}

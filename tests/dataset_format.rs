@@ -5,10 +5,12 @@ use std::path::Path;
 use std::sync::Arc;
 
 use gaitlab::dataset::{
-    foot_labels, inspect, ActionKind, ColumnRole, Dataset, DatasetError, DatasetSchema,
-    DatasetWriter, PdGains, RowValues, SampleState, SchemaSpec, PARQUET_FILE, SIDECAR_FILE,
+    foot_labels, inspect, ActionKind, ColumnFrame, ColumnRole, Dataset, DatasetError,
+    DatasetSchema, DatasetWriter, PdGains, RowValues, SampleState, SchemaSpec, PARQUET_FILE,
+    SIDECAR_FILE,
 };
 use gaitlab::goal::{preset, FeatureScaling, FootSwitch, GoalBlock, GoalInputs};
+use gaitlab::robot::StateLayout;
 use gaitlab::sim::RobotState;
 use nalgebra::{DVector, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
@@ -43,6 +45,7 @@ fn spec() -> SchemaSpec {
             kp: (0..n).map(|j| 20.0 + j as f64).collect(),
             kd: vec![0.5; n],
         },
+        state_layout: Default::default(),
     }
 }
 
@@ -186,6 +189,102 @@ fn schema_lists_columns_in_order_with_units_and_roles() {
         }
         other => panic!("expected GoalNotStored, got {other:?}"),
     }
+}
+
+/// Bolt with the upstream layout and the next-touchdown block: the paper's biped widths.
+#[test]
+fn bolt_upstream_layout_has_the_paper_widths_and_generic_sidecars_do_not_change() {
+    let bolt = SchemaSpec {
+        robot: "bolt".into(),
+        joints: ["FL_HAA", "FL_HFE", "FL_KFE", "FR_HAA", "FR_HFE", "FR_KFE"]
+            .map(String::from)
+            .to_vec(),
+        feet: foot_labels(&["FL_FOOT", "FR_FOOT"].map(String::from)),
+        gaits: vec!["run".into(), "walk".into()],
+        goal_blocks: vec![
+            GoalBlock::Contact { horizon: 2 },
+            GoalBlock::Velocity,
+            GoalBlock::Gait,
+            GoalBlock::Phase,
+            GoalBlock::NextTouchdown,
+        ],
+        gains: PdGains {
+            kp: vec![2.0; 6],
+            kd: vec![0.1; 6],
+        },
+        state_layout: StateLayout::BoltUpstream,
+    };
+    let s = DatasetSchema::new(bolt.clone()).unwrap();
+    let state = s.policy_state_features();
+    // q[2:] 11 + v 12 + feet - base 6 + contact phase 2.
+    assert_eq!(state.len(), 31);
+    let names: Vec<&str> = state.iter().map(|f| f.name.as_str()).collect();
+    assert_eq!(
+        &names[..6],
+        &[
+            "base_z",
+            "base_quat_x",
+            "base_quat_y",
+            "base_quat_z",
+            "base_quat_w",
+            "q_FL_HAA"
+        ]
+    );
+    assert_eq!(names[11], "base_lin_vel_b_x");
+    assert_eq!(names[17], "dq_FL_HAA");
+    assert_eq!(
+        &names[23..26],
+        &["foot_FL_w_x", "foot_FL_w_y", "foot_FL_w_z"]
+    );
+    assert_eq!(&names[29..], &["plan_contact_FL", "plan_contact_FR"]);
+    assert!(state.iter().all(|f| s.column(&f.name).is_some()));
+    assert_eq!(
+        s.column("plan_contact_FR").unwrap().scaling,
+        FeatureScaling::Raw
+    );
+    assert_eq!(s.column("foot_FR_w_z").unwrap().frame, ColumnFrame::World);
+    assert_eq!(
+        s.column("goal_next_touchdown_w_y").unwrap().frame,
+        ColumnFrame::World
+    );
+    assert_eq!(s.column("goal_next_touchdown_time").unwrap().unit, "s");
+    use GoalBlock::*;
+    let width = |blocks: &[GoalBlock]| state.len() + s.goal_features(blocks).unwrap().len();
+    assert_eq!(width(&[NextTouchdown]), 35, "Con.");
+    assert_eq!(
+        width(&[NextTouchdown, Gait]),
+        37,
+        "Con.+Gait (one-hot gait)"
+    );
+    assert_eq!(width(&[Velocity, Gait, Phase]), 37, "Vel.+Gait");
+    assert_eq!(width(&[Velocity, NextTouchdown]), 38, "Vel.+Con.");
+    assert_eq!(s.goal_width(), 2 * 2 * 5 + 3 + 2 + 1 + 4);
+
+    // A dataset without the optional block: asking for it names the missing column.
+    let mut plain = bolt;
+    plain.goal_blocks.pop();
+    let p = DatasetSchema::new(plain).unwrap();
+    assert!(matches!(
+        p.goal_features(&[NextTouchdown]),
+        Err(DatasetError::GoalNotStored {
+            block: "next_touchdown",
+            ..
+        })
+    ));
+    // The generic layout adds no column and is kept out of the sidecar JSON (Go2 datasets
+    // are written exactly as before layouts existed); a non-generic one is recorded.
+    let go2 = DatasetSchema::new(spec()).unwrap();
+    assert!(go2.column("plan_contact_FL").is_none() && go2.column("foot_FL_w_x").is_none());
+    assert!(!serde_json::to_string(go2.spec())
+        .unwrap()
+        .contains("state_layout"));
+    let json = serde_json::to_string(p.spec()).unwrap();
+    assert!(
+        json.contains("\"state_layout\":\"bolt_upstream\""),
+        "{json}"
+    );
+    let back: SchemaSpec = serde_json::from_str(&json).unwrap();
+    assert_eq!(back.state_layout, StateLayout::BoltUpstream);
 }
 
 #[test]
@@ -548,6 +647,7 @@ fn goals_are_written_in_the_schema_column_order() {
         gait_index: 1,
         n_gaits: 2,
         phase: 0.75,
+        base_orientation: nalgebra::UnitQuaternion::identity(),
     };
     let mut goals = vec![0.0; s.goal_width()];
     s.write_goals(&inputs, &mut goals).unwrap();

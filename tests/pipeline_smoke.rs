@@ -249,6 +249,7 @@ fn collection_is_bit_identical_at_any_thread_count() {
 fn online_state_features_equal_the_dataset_columns_the_policy_trains_on() {
     use gaitlab::dataset::SampleState;
     use gaitlab::eval::observation::{state_width, write_state_features};
+    use gaitlab::robot::StateLayout;
     let dir = tempfile::tempdir().unwrap();
     run(dir.path(), &["--only", "collect"]);
     let ds = dataset(dir.path());
@@ -259,7 +260,8 @@ fn online_state_features_equal_the_dataset_columns_the_policy_trains_on() {
         .map(|f| f.name)
         .collect();
     let (x, n, d) = ds.matrix::<f64, _>(&names).unwrap();
-    assert_eq!(d, state_width(12, 4));
+    assert_eq!(schema.state_layout(), StateLayout::Generic);
+    assert_eq!(d, state_width(StateLayout::Generic, 12, 4));
     let col = |c: &str| ds.column_f64(c).unwrap();
     let joints = schema.spec().joints.clone();
     let feet = schema.spec().feet.clone();
@@ -299,7 +301,7 @@ fn online_state_features_equal_the_dataset_columns_the_policy_trains_on() {
         for (dst, src) in s.feet_b.iter_mut().zip(&fb) {
             *dst = [src[0][r], src[1][r], src[2][r]];
         }
-        write_state_features(&s, &mut out);
+        write_state_features(StateLayout::Generic, &s, &mut out);
         assert_eq!(&out[..], &x[r * d..(r + 1) * d], "row {r}");
     }
 }

@@ -16,7 +16,7 @@ use crate::eval::{EpisodeSpec, PolicyController};
 use crate::expert::{build_expert, Expert};
 use crate::goal::GoalBlock;
 use crate::policy::Policy;
-use crate::robot::RobotDescription;
+use crate::robot::{RobotDescription, StateLayout};
 use crate::sim::{Actuation, Controller, RobotState};
 use crate::stages::eval::build_policy_controller;
 use crate::stages::train::{POLICY_DIR, TRAIN_INFO_FILE};
@@ -28,6 +28,14 @@ struct TrainInfo {
     contact_horizon: u32,
     gaits: Vec<String>,
     action: ActionKind,
+    /// State layout the policy observes (absent in files written before layouts existed,
+    /// which were all generic).
+    #[serde(default = "generic_layout")]
+    observation: String,
+}
+
+fn generic_layout() -> String {
+    StateLayout::Generic.name().to_string()
 }
 
 /// A published policy: weights plus what its inputs and outputs mean.
@@ -36,6 +44,8 @@ pub struct TrainedPolicy {
     blocks: Vec<GoalBlock>,
     gaits: Vec<String>,
     action: ActionKind,
+    observation: StateLayout,
+    info_path: std::path::PathBuf,
 }
 
 impl TrainedPolicy {
@@ -62,12 +72,20 @@ impl TrainedPolicy {
             .map(|b| {
                 GoalBlock::parse(b, info.contact_horizon as usize).ok_or_else(|| {
                     CliError::Input(format!(
-                        "{}: unknown goal block `{b}` (expected contact, velocity, gait, phase)",
+                        "{}: unknown goal block `{b}` (expected contact, velocity, gait, phase, \
+                         next_touchdown)",
                         info_path.display()
                     ))
                 })
             })
             .collect::<Result<_, _>>()?;
+        let observation = StateLayout::parse(&info.observation).ok_or_else(|| {
+            CliError::Input(format!(
+                "{}: unknown observation layout `{}` (expected generic, bolt_upstream)",
+                info_path.display(),
+                info.observation
+            ))
+        })?;
         let policy = Policy::load(&dir.join(POLICY_DIR))
             .map_err(|e| CliError::Input(format!("--policy {}: {e}", dir.display())))?;
         Ok(Self {
@@ -75,6 +93,8 @@ impl TrainedPolicy {
             blocks,
             gaits: info.gaits,
             action: info.action,
+            observation,
+            info_path,
         })
     }
 
@@ -85,6 +105,16 @@ impl TrainedPolicy {
         expert: &ExpertSection,
         spec: &EpisodeSpec,
     ) -> Result<(PolicyController, Actuation), CliError> {
+        if self.observation != desc.observation {
+            return Err(CliError::Input(format!(
+                "{}: the policy observes the `{}` state layout, robot `{}` ({}) uses `{}`",
+                self.info_path.display(),
+                self.observation.name(),
+                desc.name,
+                desc.dir.join("robot.toml").display(),
+                desc.observation.name()
+            )));
+        }
         build_policy_controller(
             desc,
             expert,

@@ -429,6 +429,9 @@ pub enum GoalBlock {
     Gait,
     /// Gait phase.
     Phase,
+    /// The biped contact goal: the next touchdown's target relative to the base (world
+    /// axes) and the time to it (reactive_planners_ccbc's Con.).
+    NextTouchdown,
 }
 
 /// The paper's four goal representations, usable as `name = "preset"`.

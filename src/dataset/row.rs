@@ -1,6 +1,7 @@
 //! One sample's values in the dataset's layout, filled from a simulator state without allocating.
 
 use super::{DatasetError, DatasetSchema};
+use crate::goal::{planned_contact, FootSwitch};
 use crate::sim::RobotState;
 
 /// The state part of a row, in the schema's units and frames.
@@ -22,8 +23,13 @@ pub struct SampleState {
     pub dq: Vec<f64>,
     /// Foot positions relative to the base origin, in the base frame, m.
     pub feet_b: Vec<[f64; 3]>,
+    /// Foot positions relative to the base origin, in world axes, m.
+    pub feet_w: Vec<[f64; 3]>,
     /// Contact flags per foot.
     pub contact: Vec<bool>,
+    /// Planned contact per foot (the plan's, not the sensor's; see
+    /// [`SampleState::set_planned_contact`]).
+    pub plan_contact: Vec<bool>,
 }
 
 impl SampleState {
@@ -38,7 +44,9 @@ impl SampleState {
             q: vec![0.0; n_joints],
             dq: vec![0.0; n_joints],
             feet_b: vec![[0.0; 3]; n_feet],
+            feet_w: vec![[0.0; 3]; n_feet],
             contact: vec![false; n_feet],
+            plan_contact: vec![false; n_feet],
         }
     }
 
@@ -63,12 +71,40 @@ impl SampleState {
         self.base_ang_vel_b = [w.x, w.y, w.z];
         self.q.copy_from_slice(qj);
         self.dq.copy_from_slice(vj);
+        check("feet_w", self.feet_w.len(), state.foot_pos.len())?;
         let rinv = r.inverse();
-        for (dst, pf) in self.feet_b.iter_mut().zip(&state.foot_pos) {
-            let fb = rinv * (pf - p);
+        for ((dst, dst_w), pf) in self
+            .feet_b
+            .iter_mut()
+            .zip(self.feet_w.iter_mut())
+            .zip(&state.foot_pos)
+        {
+            let fw = pf - p;
+            *dst_w = [fw.x, fw.y, fw.z];
+            let fb = rinv * fw;
             *dst = [fb.x, fb.y, fb.z];
         }
         self.contact.copy_from_slice(&state.contact);
+        Ok(())
+    }
+
+    /// Sets the planned contact of every foot from the published plan (`switches[foot]`): on
+    /// the ground while its next switch is a lift-off (reactive_planners' `contact_phase`).
+    /// A foot the plan says nothing about keeps its measured flag. Call after
+    /// [`SampleState::fill_from`].
+    pub fn set_planned_contact(
+        &mut self,
+        switches: &[Vec<FootSwitch>],
+    ) -> Result<(), DatasetError> {
+        check("plan_contact", self.plan_contact.len(), switches.len())?;
+        for ((dst, plan), &measured) in self
+            .plan_contact
+            .iter_mut()
+            .zip(switches)
+            .zip(&self.contact)
+        {
+            *dst = planned_contact(plan).unwrap_or(measured);
+        }
         Ok(())
     }
 
@@ -123,6 +159,8 @@ impl RowValues<'_> {
         check("state.dq", n_joints, self.state.dq.len())?;
         check("state.feet_b", n_feet, self.state.feet_b.len())?;
         check("state.contact", n_feet, self.state.contact.len())?;
+        check("state.feet_w", n_feet, self.state.feet_w.len())?;
+        check("state.plan_contact", n_feet, self.state.plan_contact.len())?;
         check("tau", n_joints, self.tau.len())?;
         check("goals", schema.goal_width(), self.goals.len())?;
         if self.gait >= schema.gaits().len() {

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use super::DatasetError;
 use crate::goal::{block_width, write_blocks, Feature, FeatureScaling, GoalBlock, GoalInputs};
+use crate::robot::StateLayout;
 
 /// Storage type of a column in the parquet file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -109,6 +110,10 @@ pub struct SchemaSpec {
     pub goal_blocks: Vec<GoalBlock>,
     /// Gains of the `qpd_*` columns.
     pub gains: PdGains,
+    /// The policy's state features; a non-generic layout adds the columns it needs
+    /// (absent from the sidecar when generic, so generic datasets are unchanged).
+    #[serde(default, skip_serializing_if = "StateLayout::is_generic")]
+    pub state_layout: StateLayout,
 }
 
 /// Which action columns to select.
@@ -188,7 +193,9 @@ impl Builder {
 }
 
 fn goal_unit(name: &str) -> (&'static str, ColumnFrame) {
-    if name.contains("_target_") {
+    if name.starts_with("goal_next_touchdown_w_") {
+        ("m", ColumnFrame::World)
+    } else if name.contains("_target_") {
         ("m", ColumnFrame::Base)
     } else if name.ends_with("_time") {
         ("s", ColumnFrame::None)
@@ -297,6 +304,17 @@ impl DatasetSchema {
         for f in &spec.feet {
             for a in XYZ {
                 b.state(format!("foot_{f}_b_{a}"), "m", F::Base);
+            }
+        }
+        if spec.state_layout == StateLayout::BoltUpstream {
+            for f in &spec.feet {
+                for a in XYZ {
+                    b.state(format!("foot_{f}_w_{a}"), "m", F::World);
+                }
+            }
+            for f in &spec.feet {
+                let n = format!("plan_contact_{f}");
+                b.add(n, D::F64, "1", F::None, R::State, S::Raw);
             }
         }
         for f in &spec.feet {
@@ -436,22 +454,64 @@ impl DatasetSchema {
         Ok(())
     }
 
-    /// The policy's state input: gravity in base (3), joint positions, base linear and angular
-    /// velocity in base plus joint velocities (v), feet positions in base — 45 for Go2, 27 for
-    /// Bolt. All are z-scored; the scaling field says so per feature.
+    /// The layout of the policy's state features.
+    pub fn state_layout(&self) -> StateLayout {
+        self.spec.state_layout
+    }
+
+    /// The policy's state input, by [`StateLayout`]:
+    /// - generic: gravity in base (3), joint positions, base linear and angular velocity in
+    ///   base plus joint velocities (v), feet positions in base — 45 for Go2, 27 for Bolt;
+    /// - bolt_upstream (reactive_planners_ccbc's `shared_state`, 31 for Bolt): q[2:] (base
+    ///   height, base quaternion xyzw, joint positions), v (base twist in base, joint
+    ///   velocities), feet − base in world axes, planned contact per foot.
+    ///
+    /// Everything is z-scored except the planned contact flags (raw).
     pub fn policy_state_features(&self) -> Vec<Feature> {
         let norm = |name: String| Feature {
             name,
             scaling: FeatureScaling::Normalised,
         };
+        let raw = |name: String| Feature {
+            name,
+            scaling: FeatureScaling::Raw,
+        };
         let mut out: Vec<Feature> = Vec::new();
-        out.extend(XYZ.iter().map(|a| norm(format!("gravity_b_{a}"))));
-        out.extend(self.spec.joints.iter().map(|j| norm(format!("q_{j}"))));
-        out.extend(XYZ.iter().map(|a| norm(format!("base_lin_vel_b_{a}"))));
-        out.extend(XYZ.iter().map(|a| norm(format!("base_ang_vel_b_{a}"))));
-        out.extend(self.spec.joints.iter().map(|j| norm(format!("dq_{j}"))));
-        for f in &self.spec.feet {
-            out.extend(XYZ.iter().map(|a| norm(format!("foot_{f}_b_{a}"))));
+        let joints = &self.spec.joints;
+        let twist = |out: &mut Vec<Feature>| {
+            out.extend(XYZ.iter().map(|a| norm(format!("base_lin_vel_b_{a}"))));
+            out.extend(XYZ.iter().map(|a| norm(format!("base_ang_vel_b_{a}"))));
+        };
+        match self.spec.state_layout {
+            StateLayout::Generic => {
+                out.extend(XYZ.iter().map(|a| norm(format!("gravity_b_{a}"))));
+                out.extend(joints.iter().map(|j| norm(format!("q_{j}"))));
+                twist(&mut out);
+                out.extend(joints.iter().map(|j| norm(format!("dq_{j}"))));
+                for f in &self.spec.feet {
+                    out.extend(XYZ.iter().map(|a| norm(format!("foot_{f}_b_{a}"))));
+                }
+            }
+            StateLayout::BoltUpstream => {
+                out.push(norm("base_z".to_string()));
+                out.extend(
+                    ["x", "y", "z", "w"]
+                        .iter()
+                        .map(|a| norm(format!("base_quat_{a}"))),
+                );
+                out.extend(joints.iter().map(|j| norm(format!("q_{j}"))));
+                twist(&mut out);
+                out.extend(joints.iter().map(|j| norm(format!("dq_{j}"))));
+                for f in &self.spec.feet {
+                    out.extend(XYZ.iter().map(|a| norm(format!("foot_{f}_w_{a}"))));
+                }
+                out.extend(
+                    self.spec
+                        .feet
+                        .iter()
+                        .map(|f| raw(format!("plan_contact_{f}"))),
+                );
+            }
         }
         out
     }

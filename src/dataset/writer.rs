@@ -13,6 +13,7 @@ use polars::prelude::{
 
 use super::{ColumnDtype, DatasetError, DatasetSchema, DatasetSidecar, RowValues};
 use super::{PARQUET_FILE, SIDECAR_FILE};
+use crate::robot::StateLayout;
 
 /// Key of the sidecar JSON in the parquet file's key-value metadata.
 const PARQUET_METADATA_KEY: &str = "gaitlab.dataset";
@@ -30,7 +31,8 @@ pub struct DatasetWriter {
     segment: Vec<u32>,
     gait: Vec<u32>,
     perturbed: Vec<bool>,
-    /// F64 columns in schema order: t, base state, q, dq, feet, tau, qpd, goals.
+    /// F64 columns in schema order: t, base state, q, dq, feet (and the layout's extra state
+    /// columns), tau, qpd, goals.
     floats: Vec<Vec<f64>>,
     /// Contact flags per foot.
     contact: Vec<Vec<bool>>,
@@ -145,6 +147,12 @@ impl DatasetWriter {
         s.q.iter().for_each(|&v| put(v));
         s.dq.iter().for_each(|&v| put(v));
         s.feet_b.iter().flatten().for_each(|&v| put(v));
+        if self.schema.state_layout() == StateLayout::BoltUpstream {
+            s.feet_w.iter().flatten().for_each(|&v| put(v));
+            s.plan_contact
+                .iter()
+                .for_each(|&c| put(if c { 1.0 } else { 0.0 }));
+        }
         row.tau.iter().for_each(|&v| put(v));
         for (j, &tau) in row.tau.iter().enumerate() {
             put(gains.pd_target(j, s.q[j], s.dq[j], tau));

@@ -4,6 +4,7 @@
 use crate::dataset::{DatasetSchema, SampleState};
 use crate::goal::{write_blocks, FootSwitch, GoalBlock, GoalInputs};
 use crate::policy::Policy;
+use crate::robot::StateLayout;
 use crate::sim::{Controller, RobotState};
 
 use super::goal_planner::GoalPlanner;
@@ -28,6 +29,7 @@ pub struct PolicyController {
     contact_k: usize,
     gaits: Vec<String>,
     command: [f64; 3],
+    layout: StateLayout,
     n_state: usize,
     sample: SampleState,
     switches: Vec<Vec<FootSwitch>>,
@@ -63,9 +65,10 @@ impl PolicyController {
             .collect();
         if got != expected {
             return Err(PolicyControllerError::Layout(format!(
-                "checkpoint has {} inputs [{}...], observation has {} [{}...]",
+                "checkpoint has {} inputs [{}...], observation (state layout `{}`) has {} [{}...]",
                 got.len(),
                 got.iter().take(3).cloned().collect::<Vec<_>>().join(", "),
+                schema.state_layout().name(),
                 expected.len(),
                 expected
                     .iter()
@@ -83,7 +86,8 @@ impl PolicyController {
                 .map_err(PolicyControllerError::Gait)?;
         }
         let contact_k = GoalBlock::contact_horizon(&blocks);
-        let n_state = state_width(schema.n_joints(), nf);
+        let layout = schema.state_layout();
+        let n_state = state_width(layout, schema.n_joints(), nf);
         let width = policy.input_width();
         let out = policy.output_width();
         Ok(Self {
@@ -93,6 +97,7 @@ impl PolicyController {
             contact_k,
             gaits: schema.gaits().to_vec(),
             command,
+            layout,
             n_state,
             sample: SampleState::zeros(schema.n_joints(), nf),
             switches: vec![Vec::new(); nf],
@@ -110,10 +115,14 @@ impl PolicyController {
 impl Controller for PolicyController {
     fn act(&mut self, state: &RobotState, command: &mut [f64]) -> Result<(), String> {
         self.planner.update(state)?;
-        self.sample.fill_from(state).map_err(|e| e.to_string())?;
-        write_state_features(&self.sample, &mut self.obs[..self.n_state]);
+        // At least one switch per foot: the planned contact of the state layout reads it.
         self.planner
             .switches(state, self.contact_k.max(1), &mut self.switches);
+        self.sample.fill_from(state).map_err(|e| e.to_string())?;
+        self.sample
+            .set_planned_contact(&self.switches)
+            .map_err(|e| e.to_string())?;
+        write_state_features(self.layout, &self.sample, &mut self.obs[..self.n_state]);
         let (gait, phase) = self.planner.gait_phase(state.t);
         let gait_index = self
             .gaits
@@ -126,6 +135,7 @@ impl Controller for PolicyController {
             gait_index,
             n_gaits: self.gaits.len(),
             phase,
+            base_orientation: state.base_orientation(),
         };
         write_blocks(&self.blocks, &inputs, &mut self.obs, self.n_state)
             .map_err(|e| e.to_string())?;

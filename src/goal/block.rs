@@ -18,7 +18,14 @@ pub enum GoalBlock {
     Gait,
     /// Phase φ ∈ [0, 1) of the current gait cycle.
     Phase,
+    /// The biped contact goal (reactive_planners_ccbc): the earliest upcoming touchdown of any
+    /// foot, its target relative to the base in world axes (3), and the time to it (1).
+    NextTouchdown,
 }
+
+/// Switches per foot the next-touchdown block reads: a foot in stance lifts off before it
+/// touches down again, so its next touchdown is its second switch.
+pub const NEXT_TOUCHDOWN_SWITCHES: usize = 2;
 
 /// Whether a feature is z-scored by the policy's normaliser or passed raw.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -40,7 +47,8 @@ pub struct Feature {
 }
 
 impl GoalBlock {
-    /// Parses a block name as written in `[goals]` (`contact`, `velocity`, `gait`, `phase`).
+    /// Parses a block name as written in `[goals]` (`contact`, `velocity`, `gait`, `phase`,
+    /// `next_touchdown`).
     pub fn parse(name: &str, contact_horizon: usize) -> Option<Self> {
         match name {
             "contact" => Some(GoalBlock::Contact {
@@ -49,16 +57,18 @@ impl GoalBlock {
             "velocity" => Some(GoalBlock::Velocity),
             "gait" => Some(GoalBlock::Gait),
             "phase" => Some(GoalBlock::Phase),
+            "next_touchdown" => Some(GoalBlock::NextTouchdown),
             _ => None,
         }
     }
 
-    /// Contact switches per foot that `blocks` read (0 when none has a contact block).
+    /// Contact switches per foot that `blocks` read (0 when none reads the plan).
     pub fn contact_horizon(blocks: &[GoalBlock]) -> usize {
         blocks
             .iter()
             .map(|b| match b {
                 GoalBlock::Contact { horizon } => *horizon,
+                GoalBlock::NextTouchdown => NEXT_TOUCHDOWN_SWITCHES,
                 _ => 0,
             })
             .max()
@@ -72,6 +82,7 @@ impl GoalBlock {
             GoalBlock::Velocity => "velocity",
             GoalBlock::Gait => "gait",
             GoalBlock::Phase => "phase",
+            GoalBlock::NextTouchdown => "next_touchdown",
         }
     }
 
@@ -108,6 +119,14 @@ impl GoalBlock {
                 .map(|g| raw(format!("goal_gait_{g}")))
                 .collect(),
             GoalBlock::Phase => vec![raw("goal_phase".to_string())],
+            GoalBlock::NextTouchdown => {
+                let mut out: Vec<Feature> = ["x", "y", "z"]
+                    .iter()
+                    .map(|a| norm(format!("goal_next_touchdown_w_{a}")))
+                    .collect();
+                out.push(norm("goal_next_touchdown_time".to_string()));
+                out
+            }
         }
     }
 }

@@ -1,7 +1,7 @@
 //! Writing goal blocks into a feature vector, allocation-free (used per control tick).
 
 use super::block::GoalBlock;
-use super::inputs::GoalInputs;
+use super::inputs::{next_touchdown, target_world_aligned, GoalInputs};
 use super::GoalError;
 
 /// Width of a block for `n_feet` feet and `n_gaits` gaits.
@@ -11,6 +11,7 @@ pub fn block_width(block: &GoalBlock, n_feet: usize, n_gaits: usize) -> usize {
         GoalBlock::Velocity => 3,
         GoalBlock::Gait => n_gaits,
         GoalBlock::Phase => 1,
+        GoalBlock::NextTouchdown => 4,
     }
 }
 
@@ -58,6 +59,13 @@ pub fn write_blocks(
                 dst[inputs.gait_index] = 1.0;
             }
             GoalBlock::Phase => dst[0] = inputs.phase,
+            GoalBlock::NextTouchdown => {
+                let (_, s) = next_touchdown(inputs.switches).ok_or(GoalError::NoTouchdown {
+                    have: inputs.switches.iter().map(Vec::len).max().unwrap_or(0),
+                })?;
+                dst[..3].copy_from_slice(&target_world_aligned(s, &inputs.base_orientation));
+                dst[3] = s.time_to_switch.max(0.0);
+            }
         }
         offset += width;
     }

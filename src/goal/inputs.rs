@@ -1,5 +1,7 @@
 //! What goal blocks are computed from: the expert's published plan and the command.
 
+use nalgebra::{UnitQuaternion, Vector3};
+
 /// A planned contact switch of one foot.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct FootSwitch {
@@ -24,4 +26,33 @@ pub struct GoalInputs<'a> {
     pub n_gaits: usize,
     /// Gait phase in [0, 1).
     pub phase: f64,
+    /// Base orientation (base to world), to express base-frame targets in world axes.
+    pub base_orientation: UnitQuaternion<f64>,
+}
+
+/// Whether the plan has a foot on the ground now: its next switch is a lift-off. `None` when
+/// the plan publishes no switch for it. This is reactive_planners' `contact_phase`: 1 for the
+/// stance foot, 0 for the swing foot, 0 for both in flight.
+pub fn planned_contact(switches: &[FootSwitch]) -> Option<bool> {
+    switches.first().map(|s| !s.in_contact_after)
+}
+
+/// The earliest upcoming touchdown over all feet (ties: the lower foot index), as
+/// (foot, switch); `None` when no foot's published switches hold a touchdown.
+pub fn next_touchdown(switches: &[Vec<FootSwitch>]) -> Option<(usize, &FootSwitch)> {
+    let mut best: Option<(usize, &FootSwitch)> = None;
+    for (foot, plan) in switches.iter().enumerate() {
+        if let Some(s) = plan.iter().find(|s| s.in_contact_after) {
+            if best.is_none_or(|(_, b)| s.time_to_switch < b.time_to_switch) {
+                best = Some((foot, s));
+            }
+        }
+    }
+    best
+}
+
+/// `target_base` rotated into world axes (still relative to the base origin).
+pub fn target_world_aligned(s: &FootSwitch, base_orientation: &UnitQuaternion<f64>) -> [f64; 3] {
+    let w = base_orientation * Vector3::from(s.target_base);
+    [w.x, w.y, w.z]
 }

@@ -1,4 +1,5 @@
-//! Goal representations as composable feature blocks (`contact`, `velocity`, `gait`, `phase`).
+//! Goal representations as composable feature blocks (`contact`, `velocity`, `gait`, `phase`,
+//! `next_touchdown`).
 //!
 //! A policy's goal is a list of blocks; the paper's four policies are presets ([`preset`]).
 //! The dataset stores every block's columns so one dataset serves every representation.
@@ -7,9 +8,9 @@ mod block;
 mod features;
 mod inputs;
 
-pub use block::{preset, Feature, FeatureScaling, GoalBlock};
+pub use block::{preset, Feature, FeatureScaling, GoalBlock, NEXT_TOUCHDOWN_SWITCHES};
 pub use features::{block_width, write_blocks};
-pub use inputs::{FootSwitch, GoalInputs};
+pub use inputs::{next_touchdown, planned_contact, target_world_aligned, FootSwitch, GoalInputs};
 
 /// Errors building goal features.
 #[derive(Debug, thiserror::Error)]
@@ -28,6 +29,12 @@ pub enum GoalError {
         /// Switch asked for.
         k: usize,
         /// Switches available.
+        have: usize,
+    },
+    /// The next-touchdown block found no touchdown among the published switches.
+    #[error("next-touchdown goal: no foot has a touchdown among its {have} published switches")]
+    NoTouchdown {
+        /// Switches per foot available.
         have: usize,
     },
     /// Gait index out of range.
@@ -84,6 +91,7 @@ mod tests {
             gait_index: 1,
             n_gaits: 2,
             phase: 0.25,
+            base_orientation: nalgebra::UnitQuaternion::identity(),
         };
         let blocks = [
             GoalBlock::Velocity,
@@ -98,5 +106,92 @@ mod tests {
         assert_eq!(&out[6..11], &[1.0, 0.2, 0.1, -0.3, 0.12]);
         let mut small = vec![0.0; 4];
         assert!(write_blocks(&blocks, &inputs, &mut small, 0).is_err());
+    }
+
+    #[test]
+    fn next_touchdown_is_the_earliest_touchdown_of_any_foot_in_world_axes() {
+        let lift = |t: f64| FootSwitch {
+            in_contact_after: false,
+            target_base: [0.0; 3],
+            time_to_switch: t,
+        };
+        let land = |x: f64, t: f64| FootSwitch {
+            in_contact_after: true,
+            target_base: [x, 0.1, -0.3],
+            time_to_switch: t,
+        };
+        // Foot 0 in stance (lifts off, lands later); foot 1 swinging, lands first.
+        let switches = vec![
+            vec![lift(0.05), land(0.5, 0.3)],
+            vec![land(0.2, 0.12), lift(0.2)],
+        ];
+        let yaw90 =
+            nalgebra::UnitQuaternion::from_euler_angles(0.0, 0.0, std::f64::consts::FRAC_PI_2);
+        let inputs = GoalInputs {
+            switches: &switches,
+            command: [0.0; 3],
+            gait_index: 0,
+            n_gaits: 1,
+            phase: 0.0,
+            base_orientation: yaw90,
+        };
+        let gaits = vec!["walk".to_string()];
+        let feet = vec!["FL".to_string(), "FR".to_string()];
+        let block = GoalBlock::NextTouchdown;
+        let names: Vec<String> = block
+            .features(&feet, &gaits)
+            .into_iter()
+            .map(|f| f.name)
+            .collect();
+        assert_eq!(
+            names,
+            [
+                "goal_next_touchdown_w_x",
+                "goal_next_touchdown_w_y",
+                "goal_next_touchdown_w_z",
+                "goal_next_touchdown_time"
+            ]
+        );
+        assert_eq!(block_width(&block, 2, 1), 4);
+        assert_eq!(
+            GoalBlock::contact_horizon(&[block]),
+            NEXT_TOUCHDOWN_SWITCHES
+        );
+        assert_eq!(GoalBlock::parse("next_touchdown", 1), Some(block));
+        // Written after a phase block, at its offset; base x maps to world y under +90° yaw.
+        let mut out = [9.0; 5];
+        let end = write_blocks(&[GoalBlock::Phase, block], &inputs, &mut out, 0).unwrap();
+        assert_eq!(end, 5);
+        let want = [0.0, -0.1, 0.2, -0.3, 0.12];
+        for (o, w) in out.iter().zip(want) {
+            assert!((o - w).abs() < 1e-12, "{out:?}");
+        }
+        assert_eq!(next_touchdown(&switches).unwrap().0, 1);
+        assert_eq!(planned_contact(&switches[0]), Some(true));
+        assert_eq!(planned_contact(&switches[1]), Some(false));
+        assert_eq!(planned_contact(&[]), None);
+
+        // A touchdown already due is clamped to time 0; ties go to the lower foot.
+        let mut due = switches.clone();
+        due[1][0].time_to_switch = -0.01;
+        due[0] = vec![land(0.4, -0.01)];
+        let inputs = GoalInputs {
+            switches: &due,
+            ..inputs
+        };
+        write_blocks(&[block], &inputs, &mut out, 0).unwrap();
+        assert_eq!(out[3], 0.0);
+        assert!((out[1] - 0.4).abs() < 1e-12, "foot 0's target: {out:?}");
+
+        // No touchdown among the published switches (every foot only lifts off): an error.
+        let stance = vec![vec![lift(0.1)], vec![lift(0.2)]];
+        let inputs = GoalInputs {
+            switches: &stance,
+            ..inputs
+        };
+        assert!(matches!(
+            write_blocks(&[block], &inputs, &mut out, 0),
+            Err(GoalError::NoTouchdown { have: 1 })
+        ));
     }
 }

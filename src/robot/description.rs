@@ -23,6 +23,46 @@ struct RobotToml {
     contact: ContactToml,
     termination: TerminationThresholds,
     timing: TimingToml,
+    #[serde(default)]
+    observation: StateLayout,
+}
+
+/// Which robot-state features a policy observes (robot.toml `observation`, default `generic`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StateLayout {
+    /// Gravity in base, joint angles, base twist in base, joint rates, feet in base
+    /// (Go2: 45, Bolt: 27).
+    #[default]
+    Generic,
+    /// reactive_planners_ccbc's Bolt state (31): base height, base quaternion, joint angles,
+    /// base twist in base, joint rates, feet − base in world axes, planned contact per foot.
+    BoltUpstream,
+}
+
+impl StateLayout {
+    /// The name as written in robot.toml and train.json.
+    pub fn name(&self) -> &'static str {
+        match self {
+            StateLayout::Generic => "generic",
+            StateLayout::BoltUpstream => "bolt_upstream",
+        }
+    }
+
+    /// Parses a name written by [`StateLayout::name`].
+    pub fn parse(name: &str) -> Option<Self> {
+        match name {
+            "generic" => Some(StateLayout::Generic),
+            "bolt_upstream" => Some(StateLayout::BoltUpstream),
+            _ => None,
+        }
+    }
+
+    /// Whether this is the default layout (kept out of serialized sidecars, so generic
+    /// datasets are written exactly as before the layouts existed).
+    pub fn is_generic(&self) -> bool {
+        *self == StateLayout::Generic
+    }
 }
 
 #[derive(Debug, Deserialize, Clone, Copy)]
@@ -170,6 +210,8 @@ pub struct RobotDescription {
     pub sim_dt: f64,
     /// Control period (s), a whole multiple of `sim_dt`.
     pub control_dt: f64,
+    /// The policy's state features (robot.toml `observation`).
+    pub observation: StateLayout,
 }
 
 impl RobotDescription {
@@ -348,6 +390,7 @@ impl RobotDescription {
             termination: t,
             sim_dt: raw.timing.sim_dt,
             control_dt: raw.timing.control_dt,
+            observation: raw.observation,
         })
     }
 

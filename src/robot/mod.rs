@@ -45,7 +45,7 @@ pub use com::{
 };
 pub use configuration::{difference, integrate, integrate_into, normalize_configuration};
 pub use data::RobotData;
-pub use description::{RobotDescription, TerminationThresholds};
+pub use description::{RobotDescription, StateLayout, TerminationThresholds};
 pub use dynamics::{crba, forward_dynamics, gravity_torques, nonlinear_effects, rnea};
 pub use error::RobotError;
 pub use inspect::{configuration_from_values, inspect};

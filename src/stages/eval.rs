@@ -150,7 +150,7 @@ pub fn build_policy_controller(
     let k = crate::goal::GoalBlock::contact_horizon(blocks).max(1);
     let planner =
         GoalPlanner::build(desc, expert, &spec.gait, cmd, k).map_err(|e| e.to_string())?;
-    let schema = dataset_schema(desc, gaits).map_err(|e| e.to_string())?;
+    let schema = dataset_schema(desc, gaits, blocks).map_err(|e| e.to_string())?;
     let actuation = match action {
         ActionKind::Pd => Actuation::Pd {
             kp: desc.policy_kp.clone(),

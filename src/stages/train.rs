@@ -161,6 +161,7 @@ impl Stage for TrainStage {
             "blocks": blocks.iter().map(|b| b.name()).collect::<Vec<_>>(),
             "contact_horizon": self.goal.contact_horizon,
             "gaits": schema.gaits(),
+            "observation": schema.state_layout().name(),
             "action": self.network.action,
             "inputs": inputs.len(),
             "outputs": a,

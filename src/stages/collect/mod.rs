@@ -44,6 +44,7 @@ pub struct CollectStage {
     expert: ExpertSection,
     rollout: RolloutSection,
     gaits: Vec<String>,
+    extra_blocks: Vec<GoalBlock>,
 }
 
 /// The robot folder an experiment names.
@@ -76,12 +77,24 @@ impl CollectStage {
         params["robot_files"] = serde_json::Value::Object(files);
         params["stored_contact_horizon"] = json!(STORED_CONTACT_HORIZON);
         let cfg = &resolved.config;
+        let declared: Vec<GoalBlock> = cfg
+            .goals
+            .values()
+            .flat_map(crate::stages::policy_io::goal_blocks)
+            .collect();
+        let extra_blocks = optional_blocks(&declared);
+        // Only experiments that declare an optional block store it (and key on it).
+        if !extra_blocks.is_empty() {
+            params["stored_optional_goal_blocks"] =
+                json!(extra_blocks.iter().map(|b| b.name()).collect::<Vec<_>>());
+        }
         Ok(Self {
             params,
             robot_dir,
             expert: cfg.expert.clone(),
             rollout: cfg.rollout.clone(),
             gaits: dataset_gaits(&cfg.rollout),
+            extra_blocks,
         })
     }
 }
@@ -104,28 +117,46 @@ fn robot_files(dir: &Path) -> Result<Vec<PathBuf>, StageError> {
     Ok(out)
 }
 
-/// The dataset layout for a robot and gait list.
+/// Goal blocks a dataset stores only when the experiment's `[goals]` declares them, in
+/// storage order; every other block is stored by every dataset.
+const OPTIONAL_BLOCKS: [GoalBlock; 1] = [GoalBlock::NextTouchdown];
+
+/// The optional blocks among `blocks`, in storage order.
+pub fn optional_blocks(blocks: &[GoalBlock]) -> Vec<GoalBlock> {
+    OPTIONAL_BLOCKS
+        .iter()
+        .copied()
+        .filter(|b| blocks.contains(b))
+        .collect()
+}
+
+/// The dataset layout for a robot (its state layout) and gait list: the contact block with
+/// the stored horizon, velocity, gait and phase, then the optional blocks among `declared`.
 pub fn dataset_schema(
     desc: &RobotDescription,
     gaits: &[String],
+    declared: &[GoalBlock],
 ) -> Result<DatasetSchema, StageError> {
+    let mut goal_blocks = vec![
+        GoalBlock::Contact {
+            horizon: STORED_CONTACT_HORIZON,
+        },
+        GoalBlock::Velocity,
+        GoalBlock::Gait,
+        GoalBlock::Phase,
+    ];
+    goal_blocks.extend(optional_blocks(declared));
     Ok(DatasetSchema::new(SchemaSpec {
         robot: desc.name.clone(),
         joints: desc.model.joint_names().to_vec(),
         feet: foot_labels(&desc.feet),
         gaits: gaits.to_vec(),
-        goal_blocks: vec![
-            GoalBlock::Contact {
-                horizon: STORED_CONTACT_HORIZON,
-            },
-            GoalBlock::Velocity,
-            GoalBlock::Gait,
-            GoalBlock::Phase,
-        ],
+        goal_blocks,
         gains: PdGains {
             kp: desc.policy_kp.clone(),
             kd: desc.policy_kd.clone(),
         },
+        state_layout: desc.observation,
     })?)
 }
 
@@ -160,7 +191,7 @@ impl Stage for CollectStage {
 
     fn run(&self, ctx: &StageContext<'_>, out: &Path) -> Result<Summary, StageError> {
         let desc = Arc::new(RobotDescription::load(&self.robot_dir)?);
-        let schema = Arc::new(dataset_schema(&desc, &self.gaits)?);
+        let schema = Arc::new(dataset_schema(&desc, &self.gaits, &self.extra_blocks)?);
         let rctx = RolloutContext {
             desc,
             expert: self.expert.clone(),

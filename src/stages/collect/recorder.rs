@@ -130,10 +130,14 @@ impl<'a> Recorder<'a> {
             gait_index,
             n_gaits: self.schema.gaits().len(),
             phase,
+            base_orientation: state.base_orientation(),
         };
         crate::goal::write_blocks(&self.schema.spec().goal_blocks, &inputs, &mut self.goals, 0)
             .map_err(|e| e.to_string())?;
         self.sample.fill_from(state).map_err(|e| e.to_string())?;
+        self.sample
+            .set_planned_contact(&self.switches)
+            .map_err(|e| e.to_string())?;
         for (i, t) in self.tau.iter_mut().enumerate() {
             // The torque the physics will apply: the simulator clamps the same way.
             *t = command[i].clamp(-self.torque_limits[i], self.torque_limits[i]);

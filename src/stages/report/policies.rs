@@ -35,7 +35,9 @@ pub fn blocks_label(spec: &GoalSpec) -> String {
         .iter()
         .filter(|b| !(implicit_phase && **b == GoalBlock::Phase))
         .map(|b| match b {
-            GoalBlock::Contact => "Con.",
+            // Both contact goals are the paper's Con.: the quadruped's per-foot switches and
+            // the biped's next touchdown.
+            GoalBlock::Contact | GoalBlock::NextTouchdown => "Con.",
             GoalBlock::Velocity => "Vel.",
             GoalBlock::Gait => "Gait",
             GoalBlock::Phase => "Phase",
@@ -49,12 +51,17 @@ pub fn blocks_label(spec: &GoalSpec) -> String {
 }
 
 /// Whether `spec` has exactly the blocks of `want` (any order), `phase` aside: the paper's
-/// velocity-conditioned representations carry the phase with them.
+/// velocity-conditioned representations carry the phase with them. `next_touchdown` counts as
+/// `contact` (the biped's form of the contact goal).
 pub fn has_blocks(spec: &[GoalBlock], want: &[GoalBlock]) -> bool {
     let strip = |v: &[GoalBlock]| -> Vec<GoalBlock> {
         v.iter()
             .copied()
             .filter(|b| *b != GoalBlock::Phase || v.len() == 1)
+            .map(|b| match b {
+                GoalBlock::NextTouchdown => GoalBlock::Contact,
+                b => b,
+            })
             .collect()
     };
     let mut a = strip(spec);
@@ -66,12 +73,14 @@ pub fn has_blocks(spec: &[GoalBlock], want: &[GoalBlock]) -> bool {
     a == b
 }
 
-/// The paper's colour order: Con., Vel.+Gait, Vel.+Gait+Con., Con.+Gait.
-const PRESET_COLORS: [&[GoalBlock]; 4] = [
+/// The paper's colour order: Con., Vel.+Gait, Vel.+Gait+Con., Con.+Gait, then the biped's
+/// Vel.+Con.
+const PRESET_COLORS: [&[GoalBlock]; 5] = [
     &[GoalBlock::Contact],
     &[GoalBlock::Velocity, GoalBlock::Gait],
     &[GoalBlock::Velocity, GoalBlock::Gait, GoalBlock::Contact],
     &[GoalBlock::Contact, GoalBlock::Gait],
+    &[GoalBlock::Velocity, GoalBlock::Contact],
 ];
 
 /// Styles of every configured policy plus the expert, in display order (expert first, then
@@ -234,5 +243,32 @@ mod tests {
             "vel_gait_con"
         );
         assert!(c.find_by_blocks(&[Phase], "phase").is_none());
+    }
+
+    #[test]
+    fn the_biped_policies_get_the_paper_labels_and_distinct_colours() {
+        use GoalBlock::*;
+        let goals = BTreeMap::from([
+            ("con".to_string(), spec(&[NextTouchdown], 1)),
+            ("con_gait".to_string(), spec(&[NextTouchdown, Gait], 1)),
+            ("vel_gait".to_string(), spec(&[Velocity, Gait, Phase], 1)),
+            ("vel_con".to_string(), spec(&[Velocity, NextTouchdown], 1)),
+        ]);
+        let c = PolicyCatalog::new(&goals);
+        let s = |n: &str| c.style(n);
+        assert_eq!((s("con").label.as_str(), s("con").color), ("Con.", 0));
+        assert_eq!(
+            (s("vel_gait").label.as_str(), s("vel_gait").color),
+            ("Vel.+Gait", 1)
+        );
+        assert_eq!(
+            (s("con_gait").label.as_str(), s("con_gait").color),
+            ("Con.+Gait", 3)
+        );
+        assert_eq!(
+            (s("vel_con").label.as_str(), s("vel_con").color),
+            ("Vel.+Con.", 4)
+        );
+        assert_eq!(c.find_by_blocks(&[Contact], "con").unwrap().name, "con");
     }
 }
