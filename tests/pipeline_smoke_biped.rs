@@ -5,6 +5,7 @@
 use std::path::Path;
 
 use gaitlab::dataset::Dataset;
+use gaitlab::robot::StateLayout;
 
 mod common;
 use common::entries;
@@ -26,6 +27,16 @@ fn biped_smoke_runs_collect_train_eval_and_plot() {
     assert_eq!(ds.schema().n_joints(), 6);
     assert_eq!(ds.schema().n_feet(), 2);
     assert!(ds.n_rows() > 200, "{} rows", ds.n_rows());
+    // Bolt's upstream observation (31) and the declared next-touchdown goal are stored.
+    assert_eq!(ds.schema().state_layout(), StateLayout::BoltUpstream);
+    assert_eq!(ds.schema().policy_state_features().len(), 31);
+    let tt = ds.column_f64("goal_next_touchdown_time").unwrap();
+    assert!(
+        tt.iter().all(|t| (0.0..1.0).contains(t)),
+        "time to touchdown"
+    );
+    let planned = ds.column_f64("plan_contact_FL").unwrap();
+    assert!(planned.contains(&1.0) && planned.contains(&0.0));
     let gaits = ds.gait_indices().unwrap();
     assert!(
         gaits.contains(&0) && gaits.contains(&1),
@@ -49,6 +60,31 @@ fn biped_smoke_runs_collect_train_eval_and_plot() {
             }
         }
     }
+
+    // Each published policy records its state layout and width (31 + goal).
+    let trains = entries(dir.path(), "train");
+    assert_eq!(trains.len(), 4, "{trains:?}");
+    let mut widths = Vec::new();
+    for t in &trains {
+        let info: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(t.join("out").join("train.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(info["observation"], "bolt_upstream", "{info}");
+        widths.push((
+            info["policy"].as_str().unwrap().to_string(),
+            info["inputs"].as_u64().unwrap(),
+        ));
+    }
+    widths.sort();
+    let want = [
+        ("con", 35),
+        ("con_gait", 37),
+        ("vel_con", 38),
+        ("vel_gait", 37),
+    ]
+    .map(|(n, w)| (n.to_string(), w));
+    assert_eq!(widths, want);
 
     // Eval: the expert and each policy, one row per episode of the 2 x 2 grid.
     let evals = entries(dir.path(), "eval");
