@@ -4,6 +4,7 @@
 
 use std::path::Path;
 
+use gaitlab::cli::{execute, pipeline::pipeline};
 use gaitlab::dataset::Dataset;
 use gaitlab::robot::StateLayout;
 
@@ -101,6 +102,55 @@ fn biped_smoke_runs_collect_train_eval_and_plot() {
     assert_eq!(expert_rows, 4);
 
     let view = dir.path().join("smoke_biped");
+    // A published Bolt policy runs from the CLI; one whose train.json names another state
+    // layout is refused with a message naming both layouts.
+    let published = view.join("policies").join("vel_con_seed0");
+    let episode = |policy: &Path| {
+        let args: Vec<String> = [
+            "gaitlab",
+            "episode",
+            "--robot",
+            "bolt",
+            "--controller",
+            "policy",
+            "--policy",
+            &policy.display().to_string(),
+            "--vx",
+            "0.2",
+            "--seconds",
+            "0.2",
+            "--json",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        let mut out = Vec::new();
+        execute(args, &pipeline(), &mut out).map(|_| out)
+    };
+    let out = episode(&published).unwrap_or_else(|e| panic!("episode: {e}"));
+    let report: serde_json::Value = serde_json::from_slice(&out).expect("json report");
+    assert!(report["survived_s"].as_f64().unwrap() > 0.0, "{report}");
+    let other = tempfile::tempdir().unwrap();
+    let copy = other.path().join("generic");
+    std::fs::create_dir_all(copy.join("policy")).unwrap();
+    for f in ["policy/policy.json", "policy/policy.safetensors"] {
+        std::fs::copy(published.join(f), copy.join(f)).unwrap();
+    }
+    let info = std::fs::read_to_string(published.join("train.json")).unwrap();
+    assert!(info.contains("\"bolt_upstream\""), "{info}");
+    std::fs::write(
+        copy.join("train.json"),
+        info.replace("\"bolt_upstream\"", "\"generic\""),
+    )
+    .unwrap();
+    let err = episode(&copy)
+        .err()
+        .expect("layout mismatch refused")
+        .to_string();
+    assert!(
+        err.contains("`generic`") && err.contains("`bolt_upstream`"),
+        "{err}"
+    );
     let report = std::fs::read_to_string(view.join("report.md")).expect("report.md");
     assert!(
         report.contains("con") && report.contains("vel_gait"),
