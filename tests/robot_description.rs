@@ -161,8 +161,40 @@ fn bad_robot_toml_is_rejected_with_file_and_key() {
     let msg = load_err(dir.path()).to_string();
     assert!(msg.contains("missing.urdf"), "{msg}");
 
+    let dir = edited_go2(|t| {
+        t.replace(
+            "base = \"floating\"",
+            "base = \"floating\"\nobservation = \"upstream\"",
+        )
+    });
+    let msg = load_err(dir.path()).to_string();
+    assert!(
+        msg.contains("robot.toml") && msg.contains("upstream") && msg.contains("bolt_upstream"),
+        "{msg}"
+    );
+
     let missing = tempfile::tempdir().unwrap();
     assert!(matches!(load_err(missing.path()), RobotError::Io { .. }));
+}
+
+#[test]
+fn the_state_layout_defaults_to_generic_and_bolt_declares_the_upstream_one() {
+    use gaitlab::robot::StateLayout;
+    let go2 = RobotDescription::load(&robot_dir("go2")).unwrap();
+    assert_eq!(go2.observation, StateLayout::Generic);
+    let bolt = RobotDescription::load(&robot_dir("bolt")).unwrap();
+    assert_eq!(bolt.observation, StateLayout::BoltUpstream);
+    let dir = edited_go2(|t| {
+        t.replace(
+            "base = \"floating\"",
+            "base = \"floating\"\nobservation = \"bolt_upstream\"",
+        )
+    });
+    let edited = RobotDescription::load(dir.path()).unwrap();
+    assert_eq!(edited.observation, StateLayout::BoltUpstream);
+    for l in [StateLayout::Generic, StateLayout::BoltUpstream] {
+        assert_eq!(StateLayout::parse(l.name()), Some(l));
+    }
 }
 
 #[test]
