@@ -4,7 +4,9 @@
 
 use std::path::Path;
 
+use gaitlab::cli::{execute, pipeline::pipeline};
 use gaitlab::dataset::Dataset;
+use gaitlab::robot::StateLayout;
 
 mod common;
 use common::entries;
@@ -26,6 +28,16 @@ fn biped_smoke_runs_collect_train_eval_and_plot() {
     assert_eq!(ds.schema().n_joints(), 6);
     assert_eq!(ds.schema().n_feet(), 2);
     assert!(ds.n_rows() > 200, "{} rows", ds.n_rows());
+    // Bolt's upstream observation (31) and the declared next-touchdown goal are stored.
+    assert_eq!(ds.schema().state_layout(), StateLayout::BoltUpstream);
+    assert_eq!(ds.schema().policy_state_features().len(), 31);
+    let tt = ds.column_f64("goal_next_touchdown_time").unwrap();
+    assert!(
+        tt.iter().all(|t| (0.0..1.0).contains(t)),
+        "time to touchdown"
+    );
+    let planned = ds.column_f64("plan_contact_FL").unwrap();
+    assert!(planned.contains(&1.0) && planned.contains(&0.0));
     let gaits = ds.gait_indices().unwrap();
     assert!(
         gaits.contains(&0) && gaits.contains(&1),
@@ -50,6 +62,31 @@ fn biped_smoke_runs_collect_train_eval_and_plot() {
         }
     }
 
+    // Each published policy records its state layout and width (31 + goal).
+    let trains = entries(dir.path(), "train");
+    assert_eq!(trains.len(), 4, "{trains:?}");
+    let mut widths = Vec::new();
+    for t in &trains {
+        let info: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(t.join("out").join("train.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(info["observation"], "bolt_upstream", "{info}");
+        widths.push((
+            info["policy"].as_str().unwrap().to_string(),
+            info["inputs"].as_u64().unwrap(),
+        ));
+    }
+    widths.sort();
+    let want = [
+        ("con", 35),
+        ("con_gait", 37),
+        ("vel_con", 38),
+        ("vel_gait", 37),
+    ]
+    .map(|(n, w)| (n.to_string(), w));
+    assert_eq!(widths, want);
+
     // Eval: the expert and each policy, one row per episode of the 2 x 2 grid.
     let evals = entries(dir.path(), "eval");
     assert_eq!(evals.len(), 1 + 4, "expert + four policies: {evals:?}");
@@ -65,6 +102,55 @@ fn biped_smoke_runs_collect_train_eval_and_plot() {
     assert_eq!(expert_rows, 4);
 
     let view = dir.path().join("smoke_biped");
+    // A published Bolt policy runs from the CLI; one whose train.json names another state
+    // layout is refused with a message naming both layouts.
+    let published = view.join("policies").join("vel_con_seed0");
+    let episode = |policy: &Path| {
+        let args: Vec<String> = [
+            "gaitlab",
+            "episode",
+            "--robot",
+            "bolt",
+            "--controller",
+            "policy",
+            "--policy",
+            &policy.display().to_string(),
+            "--vx",
+            "0.2",
+            "--seconds",
+            "0.2",
+            "--json",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        let mut out = Vec::new();
+        execute(args, &pipeline(), &mut out).map(|_| out)
+    };
+    let out = episode(&published).unwrap_or_else(|e| panic!("episode: {e}"));
+    let report: serde_json::Value = serde_json::from_slice(&out).expect("json report");
+    assert!(report["survived_s"].as_f64().unwrap() > 0.0, "{report}");
+    let other = tempfile::tempdir().unwrap();
+    let copy = other.path().join("generic");
+    std::fs::create_dir_all(copy.join("policy")).unwrap();
+    for f in ["policy/policy.json", "policy/policy.safetensors"] {
+        std::fs::copy(published.join(f), copy.join(f)).unwrap();
+    }
+    let info = std::fs::read_to_string(published.join("train.json")).unwrap();
+    assert!(info.contains("\"bolt_upstream\""), "{info}");
+    std::fs::write(
+        copy.join("train.json"),
+        info.replace("\"bolt_upstream\"", "\"generic\""),
+    )
+    .unwrap();
+    let err = episode(&copy)
+        .err()
+        .expect("layout mismatch refused")
+        .to_string();
+    assert!(
+        err.contains("`generic`") && err.contains("`bolt_upstream`"),
+        "{err}"
+    );
     let report = std::fs::read_to_string(view.join("report.md")).expect("report.md");
     assert!(
         report.contains("con") && report.contains("vel_gait"),
