@@ -363,3 +363,83 @@ fn grid_too_large_is_rejected_before_expansion() {
     );
     assert!(t.contains("a.toml:5:"), "{t}");
 }
+
+#[test]
+fn a_polar_grid_rejects_vx_and_vy_beside_speed_and_direction() {
+    let c = Case::new();
+    let f = c.file(
+        "a.toml",
+        &format!(
+            "{HEAD}\n[[eval]]\nname = \"polar\"\nspeed = 0.5\ndirection_deg = {{ from = 0, to = 350, step = 10 }}\nvy = [0.0, 0.1]\n"
+        ),
+    );
+    let (e, t) = c.error(&f, &[]);
+    assert_eq!(e.diagnostics.len(), 1, "{t}");
+    assert_eq!(e.diagnostics[0].key.as_deref(), Some("eval.0.vy"), "{t}");
+    assert!(
+        t.contains("`vx`/`vy` or `speed`/`direction_deg`") && t.contains("not both"),
+        "{t}"
+    );
+    assert_points_at(&t, "a.toml", 8, "vy = [0.0, 0.1]");
+}
+
+#[test]
+fn a_direction_axis_needs_a_speed_and_a_speed_needs_directions() {
+    let c = Case::new();
+    let f = c.file(
+        "a.toml",
+        &format!("{HEAD}\n[[eval]]\nname = \"p\"\ndirection_deg = [0, 90]\n\n[[eval]]\nname = \"q\"\nspeed = [0.5]\n"),
+    );
+    let (e, t) = c.error(&f, &[]);
+    let keys: Vec<_> = e.diagnostics.iter().map(|d| d.key.clone()).collect();
+    assert_eq!(
+        keys,
+        vec![
+            Some("eval.0.direction_deg".to_string()),
+            Some("eval.1.speed".to_string())
+        ],
+        "{t}"
+    );
+    assert!(t.contains("`direction_deg` without `speed`"), "{t}");
+    assert!(t.contains("`speed` without `direction_deg`"), "{t}");
+    assert_points_at(&t, "a.toml", 6, "direction_deg = [0, 90]");
+    assert_points_at(&t, "a.toml", 10, "speed = [0.5]");
+}
+
+#[test]
+fn polar_axes_are_checked_like_sweeps_and_speeds_are_not_negative() {
+    let c = Case::new();
+    let f = c.file(
+        "a.toml",
+        &format!("{HEAD}\n[[eval]]\nname = \"p\"\nspeed = -0.5\ndirection_deg = {{ from = 0, to = 350, step = 0 }}\n"),
+    );
+    let (e, t) = c.error(&f, &[]);
+    let keys: Vec<_> = e.diagnostics.iter().filter_map(|d| d.key.clone()).collect();
+    assert!(
+        keys.contains(&"eval.0.direction_deg.step".to_string()),
+        "{t}"
+    );
+    assert!(keys.contains(&"eval.0.speed".to_string()), "{t}");
+    assert_points_at(&t, "a.toml", 6, "speed = -0.5");
+}
+
+#[test]
+fn a_polar_grid_resolves_without_cartesian_axes_and_cartesian_grids_keep_theirs() {
+    let c = Case::new();
+    let f = c.file(
+        "a.toml",
+        &format!("{HEAD}\n[[eval]]\nname = \"p\"\nspeed = 0.5\ndirection_deg = {{ from = 0, to = 350, step = 10 }}\n\n[[eval]]\nname = \"line\"\nvx = [0.0, 0.5]\n"),
+    );
+    let r = load(&f, &[]).unwrap_or_else(|e| panic!("{e}"));
+    let polar = &r.value["eval"][0];
+    assert!(
+        polar.get("vx").is_none() && polar.get("vy").is_none(),
+        "{polar}"
+    );
+    assert_eq!(polar["speed"], serde_json::json!([0.5]));
+    // The omitted vy of a cartesian grid is its documented default, as before polar grids.
+    let line = &r.value["eval"][1];
+    assert_eq!(line["vy"], serde_json::json!([0.0]), "{line}");
+    assert!(line.get("speed").is_none() && line.get("direction_deg").is_none());
+    assert!(r.config.eval[0].is_polar() && !r.config.eval[1].is_polar());
+}

@@ -116,7 +116,7 @@ fn minimal_file_gets_documented_defaults_and_presets_expand() {
 #[test]
 fn eval_sweeps_expand_inclusively_and_subset_mirrors_the_config() {
     let r = load(&fixture("base.toml"), &[]).unwrap();
-    let vx = r.config.eval[0].vx.values();
+    let vx = r.config.eval[0].vx.clone().unwrap_or_default().values();
     assert_eq!(vx.len(), 7, "{vx:?}");
     assert!((vx[6] - 0.5).abs() < 1e-9);
     assert_eq!(Sweep::List(vec![1.0, 2.0]).values(), vec![1.0, 2.0]);

@@ -5,6 +5,7 @@
 use std::path::Path;
 
 use gaitlab::dataset::Dataset;
+use gaitlab::stages::report::read_episode_table;
 
 mod common;
 use common::entries;
@@ -50,19 +51,61 @@ fn biped_smoke_runs_collect_train_eval_and_plot() {
         }
     }
 
-    // Eval: the expert and each policy, one row per episode of the 2 x 2 grid.
+    // Eval: per grid the expert and each policy, one row per episode of the 2 x 2 grid and of
+    // the four-direction polar grid.
     let evals = entries(dir.path(), "eval");
-    assert_eq!(evals.len(), 1 + 4, "expert + four policies: {evals:?}");
+    assert_eq!(
+        evals.len(),
+        2 * (1 + 4),
+        "expert + four policies per grid: {evals:?}"
+    );
     let mut expert_rows = 0;
+    let mut polar_tables = 0;
     for e in &evals {
-        let csv = std::fs::read_to_string(e.join("out").join("episodes.csv")).unwrap();
+        let out = e.join("out");
+        let csv = std::fs::read_to_string(out.join("episodes.csv")).unwrap();
         assert_eq!(csv.lines().count(), 1 + 4, "{csv}");
+        let header = csv.lines().next().unwrap();
+        assert!(
+            header.contains("cmd_speed") && header.contains("cmd_direction_deg"),
+            "{header}"
+        );
         for line in csv.lines().skip(1).filter(|l| l.contains(",expert,")) {
             expert_rows += 1;
             assert!(line.contains(",0.5,0.5,"), "the expert survives: {line}");
         }
+        let rows = read_episode_table(&out.join("episodes.parquet")).unwrap();
+        if rows[0].grid == "polar" {
+            polar_tables += 1;
+            let got: Vec<(f64, f64, f64, f64)> = rows
+                .iter()
+                .map(|r| (r.cmd_direction_deg, r.cmd_speed, r.vx, r.vy))
+                .collect();
+            assert_eq!(
+                got,
+                [
+                    (0.0, 0.3, 0.3, 0.0),
+                    (90.0, 0.3, 0.0, 0.3),
+                    (180.0, 0.3, -0.3, 0.0),
+                    (270.0, 0.3, 0.0, -0.3)
+                ],
+                "{csv}"
+            );
+            // Trained with vy = 0: only the sagittal directions are in distribution.
+            let inside: Vec<bool> = rows.iter().map(|r| r.in_distribution).collect();
+            assert_eq!(inside, [true, false, true, false]);
+        } else {
+            // A cartesian grid's polar form is computed from vx, vy.
+            for r in &rows {
+                assert_eq!(
+                    (r.cmd_speed, r.cmd_direction_deg),
+                    (r.vx.abs(), if r.vx < 0.0 { 180.0 } else { 0.0 })
+                );
+            }
+        }
     }
-    assert_eq!(expert_rows, 4);
+    assert_eq!(polar_tables, 5);
+    assert_eq!(expert_rows, 8);
 
     let view = dir.path().join("smoke_biped");
     let report = std::fs::read_to_string(view.join("report.md")).expect("report.md");
@@ -70,10 +113,27 @@ fn biped_smoke_runs_collect_train_eval_and_plot() {
         report.contains("con") && report.contains("vel_gait"),
         "{report}"
     );
+    // Fig. 5 and its table and claims.
+    assert!(
+        report.contains("### Grid `polar`, lateral tracking"),
+        "{report}"
+    );
+    assert!(
+        report.contains("**Claim 3**") && report.contains("**Claim 4**"),
+        "{report}"
+    );
+    assert!(
+        report.contains(
+            "![Grid polar: velocity per direction (Fig. 5)](figures/polar_polar_walk.png)"
+        ),
+        "{report}"
+    );
+    common::assert_png(&view.join("figures").join("polar_polar_walk.png"));
+    common::assert_svg(&view.join("figures").join("polar_polar_walk.svg"));
     let pngs = std::fs::read_dir(view.join("figures"))
         .unwrap()
         .flatten()
         .filter(|e| e.path().extension().is_some_and(|x| x == "png"))
         .count();
-    assert!(pngs >= 2, "{pngs} figures");
+    assert!(pngs >= 3, "{pngs} figures");
 }

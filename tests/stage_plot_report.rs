@@ -877,3 +877,171 @@ fn through_the_engine_the_report_lands_in_the_view_and_reruns_are_cached() {
     assert!(view.join("figures/heatmap_ood_trot.svg").is_file());
     assert!(!view.join("figures/heatmap_ood_trot.png").exists());
 }
+
+/// Fig. 5 on synthetic numbers: 36 directions at 0.5 m/s; each policy reaches a fixed share
+/// of the commanded (vx, vy). The table has no `cmd_*` columns, so the reader derives them.
+fn write_polar(dir: &Path, lateral_gain: &[(&str, f64)]) {
+    std::fs::create_dir_all(dir).unwrap();
+    let mut cols: (
+        Vec<String>,
+        Vec<f64>,
+        Vec<f64>,
+        Vec<f64>,
+        Vec<f64>,
+        Vec<bool>,
+        Vec<f64>,
+    ) = Default::default();
+    for (policy, gain) in lateral_gain {
+        for k in 0..36 {
+            let t = (10.0 * k as f64).to_radians();
+            let (vx, vy) = (
+                (0.5 * t.cos() * 1e9).round() / 1e9 + 0.0,
+                (0.5 * t.sin() * 1e9).round() / 1e9 + 0.0,
+            );
+            cols.0.push(policy.to_string());
+            cols.1.push(vx);
+            cols.2.push(vy);
+            cols.3.push(0.9 * vx);
+            cols.4.push(gain * vy);
+            cols.5.push(vy == 0.0);
+            // Everyone but the worst lateral tracker survives.
+            cols.6
+                .push(if *gain < 0.2 && vy != 0.0 { 3.0 } else { 10.0 });
+        }
+    }
+    let n = cols.0.len();
+    let mut df = DataFrame::new(
+        n,
+        vec![
+            Column::new("grid".into(), vec!["polar"; n]),
+            Column::new("policy".into(), cols.0.clone()),
+            Column::new("seed".into(), vec![0u64; n]),
+            Column::new("gait".into(), vec!["walk"; n]),
+            Column::new("vx".into(), cols.1.clone()),
+            Column::new("vy".into(), cols.2.clone()),
+            Column::new("episode".into(), vec![0u32; n]),
+            Column::new("in_distribution".into(), cols.5.clone()),
+            Column::new("switching".into(), vec![false; n]),
+            Column::new("t_surv".into(), cols.6.clone()),
+            Column::new("t_max".into(), vec![10.0; n]),
+            Column::new("termination".into(), vec![""; n]),
+            Column::new("v_policy_x".into(), cols.3.clone()),
+            Column::new("v_policy_y".into(), cols.4.clone()),
+            Column::new("v_expert_x".into(), cols.1.clone()),
+            Column::new("v_expert_y".into(), cols.2.clone()),
+            Column::new("scaled_error".into(), vec![0.1; n]),
+        ],
+    )
+    .unwrap();
+    let mut file = File::create(dir.join("episodes.parquet")).unwrap();
+    ParquetWriter::new(&mut file).finish(&mut df).unwrap();
+}
+
+fn polar_report(
+    tmp: &Path,
+    gains: &[(&str, f64)],
+    name: &str,
+) -> (gaitlab::stages::report::RenderedReport, String, PathBuf) {
+    let polar_grid = "\n[[eval]]\nname = \"polar\"\ngaits = [\"walk\"]\nspeed = 0.5\ndirection_deg = { from = 0, to = 350, step = 10 }\n";
+    let config: Config = toml::from_str(&format!("{CONFIG}{polar_grid}")).unwrap();
+    let up = tmp.join("up");
+    write_polar(&up.join("eval_polar"), gains);
+    let inputs = ReportInputs {
+        params: ReportParams::from_config(&config),
+        eval_dirs: vec![up.join("eval_polar")],
+        train_dirs: Vec::new(),
+    };
+    let out = keep_dir(name).unwrap_or_else(|| tmp.join("out"));
+    let rendered = render_report_detailed(&inputs, &out).unwrap();
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    (rendered, md, out)
+}
+
+#[test]
+fn a_polar_grid_gets_fig5_a_lateral_table_and_claims_3_and_4() {
+    let gains = [
+        ("expert", 1.0),
+        ("con", 0.9),
+        ("vel_gait", 0.1),
+        ("vel_gait_con", 0.6),
+        ("con_gait", 0.5),
+    ];
+    let tmp = tempfile::tempdir().unwrap();
+    let (rendered, md, out) = polar_report(&tmp.path().join("a"), &gains, "polar");
+    assert_png(&out.join("figures/polar_polar_walk.png"));
+    assert_svg(&out.join("figures/polar_polar_walk.svg"));
+    let fig = rendered
+        .figures
+        .figures
+        .iter()
+        .find(|f| f.grid == "polar")
+        .unwrap();
+    assert_eq!(fig.files.len(), 2);
+    assert!(
+        !out.join("figures/heatmap_polar_walk.png").exists(),
+        "a polar grid is not a heatmap"
+    );
+    // The lateral table: 36 directions each, errors from the gains (mean |0.5 sin θ| = 1/π·…).
+    let rows = &rendered.claims.lateral["polar"];
+    let order: Vec<&str> = rows.iter().map(|r| r.policy.as_str()).collect();
+    assert_eq!(
+        order,
+        ["expert", "con", "vel_gait_con", "con_gait", "vel_gait"]
+    );
+    let mean_abs_vy: f64 = (0..36)
+        .map(|k| (0.5 * (10.0 * k as f64).to_radians().sin()).abs())
+        .sum::<f64>()
+        / 36.0;
+    for r in rows {
+        assert_eq!(r.directions, 36);
+        let gain = gains.iter().find(|g| g.0 == r.policy).unwrap().1;
+        assert!(
+            (r.lateral_error - (1.0 - gain) * mean_abs_vy).abs() < 1e-9,
+            "{r:?}"
+        );
+    }
+    assert!(md.contains("### Grid `polar`, lateral tracking"), "{md}");
+    assert!(md.contains("| Con. | 36 | 36 |"), "{md}");
+    assert!(
+        md.contains("![Grid polar: velocity per direction (Fig. 5)](figures/polar_polar_walk.png)")
+    );
+    let verdict = |n: u32| {
+        rendered
+            .claims
+            .checks
+            .iter()
+            .find(|c| c.number == n && c.grid == "polar")
+            .unwrap()
+            .verdict
+    };
+    assert_eq!(verdict(3), Verdict::Supported);
+    assert_eq!(verdict(4), Verdict::Supported);
+    assert!(
+        !rendered.claims.checks.iter().any(|c| c.number <= 2),
+        "claims 1-2 are about cartesian grids"
+    );
+    assert_eq!(rendered.summary.metrics["claim3_polar"], 1.0);
+    // The per-episode table carries the command's polar form.
+    let all = read_parquet(&out.join("episodes_all.parquet"));
+    let dirs = all.column("cmd_direction_deg").unwrap().f64().unwrap();
+    assert!(dirs.iter().flatten().any(|d| (d - 350.0).abs() < 1e-6));
+    // Swapped roles: the report says so.
+    let swapped = [
+        ("expert", 1.0),
+        ("con", 0.1),
+        ("vel_gait", 0.9),
+        ("vel_gait_con", 0.6),
+        ("con_gait", 0.5),
+    ];
+    let (rendered, md, _) = polar_report(&tmp.path().join("b"), &swapped, "polar_swapped");
+    for n in [3, 4] {
+        let c = rendered
+            .claims
+            .checks
+            .iter()
+            .find(|c| c.number == n)
+            .unwrap();
+        assert_eq!(c.verdict, Verdict::NotSupported, "{}", c.explanation);
+    }
+    assert!(md.contains("**Claim 3** — Con. tracks the commanded lateral velocity most closely. **not supported**"), "{md}");
+}

@@ -98,6 +98,8 @@ pub fn build(
                     .unwrap_or_else(|| default_gait(desc).into()),
                 vx: args.vx,
                 vy: args.vy,
+                speed: crate::eval::grid::polar_of(args.vx, args.vy).0,
+                direction_deg: crate::eval::grid::polar_of(args.vx, args.vy).1,
                 episode: 0,
                 seconds: args.seconds,
                 switches: switches.to_vec(),

@@ -181,7 +181,7 @@ pub fn load(path: &Path, sets: &[String]) -> Result<Resolved, ConfigError> {
         root: root.as_ref(),
         sources: &loader.sources,
     };
-    let config: Config = match fig.extract() {
+    let mut config: Config = match fig.extract() {
         Ok(c) => c,
         Err(e) => {
             return Err(ConfigError {
@@ -206,6 +206,9 @@ pub fn load(path: &Path, sets: &[String]) -> Result<Resolved, ConfigError> {
         return Err(ConfigError { diagnostics });
     }
 
+    for grid in &mut config.eval {
+        grid.fill_defaults();
+    }
     let mut entries = BTreeMap::new();
     if let Some(root) = &root {
         ctx.record(root, &mut Vec::new(), &mut entries);

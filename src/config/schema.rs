@@ -744,7 +744,12 @@ pub struct Switching {
     pub seed: u64,
 }
 
-/// One `[[eval]]` grid: gaits x vx x vy, `episodes_per_cell` closed-loop episodes each.
+/// One `[[eval]]` grid: gaits x commands x `episodes_per_cell` closed-loop episodes, where the
+/// commands are either cartesian (`vx` x `vy`) or polar (`speed` x `direction_deg`).
+///
+/// The two command axes are mutually exclusive (checked by validation). A cartesian grid's
+/// omitted `vx`/`vy` are filled with `[0.0]` when the experiment is loaded
+/// ([`EvalGrid::fill_defaults`]), so its resolved form (and its stage keys) name both axes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EvalGrid {
@@ -753,12 +758,19 @@ pub struct EvalGrid {
     /// Gaits to evaluate (default `["trot", "jump"]`).
     #[serde(default = "default_eval_gaits")]
     pub gaits: Vec<String>,
-    /// Forward velocity axis (default `[0.0]`).
-    #[serde(default)]
-    pub vx: Sweep,
-    /// Lateral velocity axis (default `[0.0]`).
-    #[serde(default)]
-    pub vy: Sweep,
+    /// Forward velocity axis, m/s (default `[0.0]`; not with `speed`/`direction_deg`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vx: Option<Sweep>,
+    /// Lateral velocity axis, m/s (default `[0.0]`; not with `speed`/`direction_deg`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vy: Option<Sweep>,
+    /// Commanded speed axis of a polar grid, m/s (default: none; needs `direction_deg`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed: Option<Sweep>,
+    /// Commanded direction axis of a polar grid, degrees, 0 = +x (forward), 90 = +y (left)
+    /// (default: none; needs `speed`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub direction_deg: Option<Sweep>,
     /// Episode length in s (default 10).
     #[serde(default = "default_eval_duration")]
     pub duration_s: f64,
@@ -771,6 +783,57 @@ pub struct EvalGrid {
     /// Episodes per grid cell (default 1).
     #[serde(default = "default_episodes_per_cell")]
     pub episodes_per_cell: u32,
+}
+
+/// The command axes of an `[[eval]]` grid, each expanded to its values.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CommandAxes {
+    /// `vx` x `vy`, m/s.
+    Cartesian {
+        /// Forward velocities.
+        vx: Vec<f64>,
+        /// Lateral velocities.
+        vy: Vec<f64>,
+    },
+    /// `speed` x `direction_deg`: v = speed (cos θ, sin θ).
+    Polar {
+        /// Speeds, m/s.
+        speed: Vec<f64>,
+        /// Directions, degrees counter-clockwise from +x.
+        direction_deg: Vec<f64>,
+    },
+}
+
+impl EvalGrid {
+    /// Whether the grid commands speed x direction instead of vx x vy.
+    pub fn is_polar(&self) -> bool {
+        self.speed.is_some() || self.direction_deg.is_some()
+    }
+
+    /// The command axes; omitted axes of either form take their default `[0.0]`.
+    pub fn axes(&self) -> CommandAxes {
+        let values = |s: &Option<Sweep>| s.clone().unwrap_or_default().values();
+        if self.is_polar() {
+            CommandAxes::Polar {
+                speed: values(&self.speed),
+                direction_deg: values(&self.direction_deg),
+            }
+        } else {
+            CommandAxes::Cartesian {
+                vx: values(&self.vx),
+                vy: values(&self.vy),
+            }
+        }
+    }
+
+    /// Writes the documented default `[0.0]` into an omitted `vx`/`vy` of a cartesian grid, so
+    /// the resolved configuration names both axes (as it did before polar grids existed).
+    pub fn fill_defaults(&mut self) {
+        if !self.is_polar() {
+            self.vx.get_or_insert_with(Sweep::default);
+            self.vy.get_or_insert_with(Sweep::default);
+        }
+    }
 }
 
 fn default_eval_gaits() -> Vec<String> {

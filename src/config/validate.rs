@@ -406,8 +406,58 @@ impl Validate for EvalGrid {
             format!("{:?}", self.name),
         );
         c.check(!self.gaits.is_empty(), "gaits", "at least one gait", "[]");
-        self.vx.validate(&mut c.at("vx"));
-        self.vy.validate(&mut c.at("vy"));
+        for (key, axis) in [
+            ("vx", &self.vx),
+            ("vy", &self.vy),
+            ("speed", &self.speed),
+            ("direction_deg", &self.direction_deg),
+        ] {
+            if let Some(sweep) = axis {
+                sweep.validate(&mut c.at(key));
+            }
+        }
+        if self.is_polar() {
+            // Point at the cartesian key: it is the one to delete or to move to another grid.
+            for (key, axis) in [("vx", &self.vx), ("vy", &self.vy)] {
+                c.check(
+                    axis.is_none(),
+                    key,
+                    "either `vx`/`vy` or `speed`/`direction_deg` in one grid, not both",
+                    format!("`{key}` next to `speed`/`direction_deg`"),
+                );
+            }
+            // Reported at the key that is there: the missing one has no line to point at.
+            for (key, given, other, other_given) in [
+                (
+                    "direction_deg",
+                    self.direction_deg.is_some(),
+                    "speed",
+                    self.speed.is_some(),
+                ),
+                (
+                    "speed",
+                    self.speed.is_some(),
+                    "direction_deg",
+                    self.direction_deg.is_some(),
+                ),
+            ] {
+                c.check(
+                    !given || other_given,
+                    key,
+                    format!("`{other}` as well (a polar grid needs `speed` and `direction_deg`)"),
+                    format!("`{key}` without `{other}`"),
+                );
+            }
+            if let Some(speed) = &self.speed {
+                let v = speed.values();
+                c.check(
+                    v.iter().all(|s| *s >= 0.0),
+                    "speed",
+                    "speeds >= 0 m/s (a direction gives the sign)",
+                    format!("{v:?}"),
+                );
+            }
+        }
         c.positive("duration_s", self.duration_s);
         c.check(
             self.episodes_per_cell >= 1,

@@ -1,11 +1,12 @@
-//! Expanding an `[[eval]]` grid into episodes: gaits × vx × vy × repeats, each with its own
-//! deterministic gait-switch schedule and pushes.
+//! Expanding an `[[eval]]` grid into episodes: gaits × commands × repeats, each with its own
+//! deterministic gait-switch schedule and pushes. Commands are vx × vy (cartesian grids) or
+//! speed × direction (polar grids, v = s·(cos θ, sin θ)), in that nesting order.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::config::schema::{EvalGrid, Pushes};
+use crate::config::schema::{CommandAxes, EvalGrid, Pushes};
 use crate::sim::{random_pushes, Push};
 
 /// One evaluation episode of a grid.
@@ -19,6 +20,11 @@ pub struct EpisodeSpec {
     pub vx: f64,
     /// Commanded lateral velocity, m/s.
     pub vy: f64,
+    /// Commanded speed ‖(vx, vy)‖, m/s.
+    pub speed: f64,
+    /// Commanded direction, degrees counter-clockwise from +x: as configured on a polar grid,
+    /// atan2(vy, vx) in [0, 360) on a cartesian one (0 for a zero command).
+    pub direction_deg: f64,
     /// Repeat index within the cell.
     pub episode: u32,
     /// Episode length T_max, s.
@@ -29,42 +35,92 @@ pub struct EpisodeSpec {
     pub pushes: Vec<Push>,
 }
 
+/// One commanded velocity of a grid: (vx, vy, speed, direction_deg).
+type Command = (f64, f64, f64, f64);
+
+/// The commands of `grid` in expansion order (outer axis first), rounded like the grid values.
+pub fn grid_commands(grid: &EvalGrid) -> Vec<Command> {
+    match grid.axes() {
+        CommandAxes::Cartesian { vx, vy } => vx
+            .iter()
+            .flat_map(|&x| {
+                vy.iter().map(move |&y| {
+                    let (x, y) = (round(x), round(y));
+                    let (speed, dir) = polar_of(x, y);
+                    (x, y, speed, dir)
+                })
+            })
+            .collect(),
+        CommandAxes::Polar {
+            speed,
+            direction_deg,
+        } => speed
+            .iter()
+            .flat_map(|&s| {
+                direction_deg.iter().map(move |&d| {
+                    let (vx, vy) = cartesian_of(s, d);
+                    (vx, vy, round(s), round(d))
+                })
+            })
+            .collect(),
+    }
+}
+
+/// (speed, direction in degrees in [0, 360)) of a commanded velocity; direction 0 at rest.
+pub fn polar_of(vx: f64, vy: f64) -> (f64, f64) {
+    let speed = vx.hypot(vy);
+    if speed == 0.0 {
+        return (0.0, 0.0);
+    }
+    let d = round(vy.atan2(vx).to_degrees().rem_euclid(360.0));
+    // rem_euclid of a tiny negative angle rounds up to 360.
+    (round(speed), if d >= 360.0 { 0.0 } else { d })
+}
+
+/// (vx, vy) = speed (cos θ, sin θ), rounded like grid values, with `-0` made `0` so that the
+/// cardinal directions command exactly (±s, 0) and (0, ±s).
+pub fn cartesian_of(speed: f64, direction_deg: f64) -> (f64, f64) {
+    let (sin, cos) = direction_deg.to_radians().sin_cos();
+    (round(speed * cos) + 0.0, round(speed * sin) + 0.0)
+}
+
 /// Every episode of `grid`, in a fixed order. `base_link` receives the pushes.
 pub fn expand_grid(grid: &EvalGrid, base_link: &str) -> Vec<EpisodeSpec> {
     let mut out = Vec::new();
     let seed = grid.switching.as_ref().map(|s| s.seed).unwrap_or(0);
+    let commands = grid_commands(grid);
     for gait in &grid.gaits {
-        for &vx in &grid.vx.values() {
-            for &vy in &grid.vy.values() {
-                for episode in 0..grid.episodes_per_cell {
-                    let index = out.len() as u64;
-                    let mut rng =
-                        ChaCha8Rng::seed_from_u64(seed ^ index.wrapping_mul(0x9E37_79B9_7F4A_7C15));
-                    let switches = match &grid.switching {
-                        Some(s) => switch_schedule(
-                            &grid.gaits,
-                            gait,
-                            s.times_per_episode,
-                            grid.duration_s,
-                            &mut rng,
-                        ),
-                        None => Vec::new(),
-                    };
-                    let pushes = match &grid.pushes {
-                        Some(p) => push_schedule(p, base_link, 0.0, grid.duration_s, &mut rng),
-                        None => Vec::new(),
-                    };
-                    out.push(EpisodeSpec {
-                        grid: grid.name.clone(),
-                        gait: gait.clone(),
-                        vx: round(vx),
-                        vy: round(vy),
-                        episode,
-                        seconds: grid.duration_s,
-                        switches,
-                        pushes,
-                    });
-                }
+        for &(vx, vy, speed, direction_deg) in &commands {
+            for episode in 0..grid.episodes_per_cell {
+                let index = out.len() as u64;
+                let mut rng =
+                    ChaCha8Rng::seed_from_u64(seed ^ index.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+                let switches = match &grid.switching {
+                    Some(s) => switch_schedule(
+                        &grid.gaits,
+                        gait,
+                        s.times_per_episode,
+                        grid.duration_s,
+                        &mut rng,
+                    ),
+                    None => Vec::new(),
+                };
+                let pushes = match &grid.pushes {
+                    Some(p) => push_schedule(p, base_link, 0.0, grid.duration_s, &mut rng),
+                    None => Vec::new(),
+                };
+                out.push(EpisodeSpec {
+                    grid: grid.name.clone(),
+                    gait: gait.clone(),
+                    vx,
+                    vy,
+                    speed,
+                    direction_deg,
+                    episode,
+                    seconds: grid.duration_s,
+                    switches,
+                    pushes,
+                });
             }
         }
     }
@@ -124,16 +180,18 @@ mod tests {
         EvalGrid {
             name: "g".into(),
             gaits: vec!["trot".into(), "jump".into()],
-            vx: Sweep::Range {
+            vx: Some(Sweep::Range {
                 from: -0.4,
                 to: 1.2,
                 step: 0.1,
-            },
-            vy: Sweep::Range {
+            }),
+            vy: Some(Sweep::Range {
                 from: -0.6,
                 to: 0.6,
                 step: 0.1,
-            },
+            }),
+            speed: None,
+            direction_deg: None,
             duration_s: 10.0,
             switching: Some(Switching {
                 times_per_episode: 3,
@@ -153,6 +211,107 @@ mod tests {
             eps.iter().any(|e| e.vx == 0.0 && e.vy == 0.0),
             "0.0 is hit exactly after rounding"
         );
+    }
+
+    #[test]
+    fn cartesian_episodes_keep_the_gait_vx_vy_order() {
+        let eps = expand_grid(&grid(), "base");
+        let mut expected = Vec::new();
+        for gait in ["trot", "jump"] {
+            for i in 0..=16 {
+                for j in 0..=12 {
+                    expected.push((
+                        gait,
+                        round(-0.4 + i as f64 * 0.1),
+                        round(-0.6 + j as f64 * 0.1),
+                    ));
+                }
+            }
+        }
+        let got: Vec<(&str, f64, f64)> =
+            eps.iter().map(|e| (e.gait.as_str(), e.vx, e.vy)).collect();
+        assert_eq!(got, expected);
+        for e in &eps {
+            let (s, d) = (e.speed, e.direction_deg);
+            assert!((s - e.vx.hypot(e.vy)).abs() < 1e-9);
+            assert!((0.0..360.0).contains(&d), "{d}");
+            if s > 0.0 {
+                let (x, y) = cartesian_of(s, d);
+                assert!((x - e.vx).abs() < 1e-8 && (y - e.vy).abs() < 1e-8, "{e:?}");
+            }
+        }
+        let back = eps.iter().find(|e| e.vx == -0.4 && e.vy == 0.0).unwrap();
+        assert_eq!((back.speed, back.direction_deg), (0.4, 180.0));
+        let right = eps.iter().find(|e| e.vx == 0.0 && e.vy == -0.6).unwrap();
+        assert_eq!(right.direction_deg, 270.0);
+    }
+
+    fn polar_grid() -> EvalGrid {
+        EvalGrid {
+            vx: None,
+            vy: None,
+            speed: Some(Sweep::List(vec![0.5])),
+            direction_deg: Some(Sweep::Range {
+                from: 0.0,
+                to: 350.0,
+                step: 10.0,
+            }),
+            gaits: vec!["walk".into()],
+            switching: None,
+            ..grid()
+        }
+    }
+
+    #[test]
+    fn a_polar_grid_commands_every_10_degrees_at_half_a_metre_per_second() {
+        let eps = expand_grid(&polar_grid(), "base");
+        assert_eq!(eps.len(), 36);
+        for (i, e) in eps.iter().enumerate() {
+            let theta = (10.0 * i as f64).to_radians();
+            assert_eq!(e.direction_deg, 10.0 * i as f64);
+            assert_eq!(e.speed, 0.5);
+            assert!((e.vx - 0.5 * theta.cos()).abs() < 1e-9, "{e:?}");
+            assert!((e.vy - 0.5 * theta.sin()).abs() < 1e-9, "{e:?}");
+            assert!(e.switches.is_empty());
+        }
+        // Cardinal directions are exact (and never -0, which would print as "-0").
+        let at = |d: f64| eps.iter().find(|e| e.direction_deg == d).unwrap();
+        for (d, vx, vy) in [
+            (0.0, 0.5, 0.0),
+            (90.0, 0.0, 0.5),
+            (180.0, -0.5, 0.0),
+            (270.0, 0.0, -0.5),
+        ] {
+            let e = at(d);
+            assert_eq!((e.vx, e.vy), (vx, vy), "{d}°");
+            assert!(e.vx.is_sign_positive() || e.vx != 0.0);
+            assert!(e.vy.is_sign_positive() || e.vy != 0.0);
+        }
+        let e = at(30.0);
+        assert_eq!((e.vx, e.vy), (round(0.5 * 3f64.sqrt() / 2.0), 0.25));
+    }
+
+    #[test]
+    fn polar_grids_nest_speed_outside_direction_and_repeat_inside() {
+        let g = EvalGrid {
+            speed: Some(Sweep::List(vec![0.2, 0.4])),
+            direction_deg: Some(Sweep::List(vec![0.0, 90.0])),
+            episodes_per_cell: 2,
+            ..polar_grid()
+        };
+        let got: Vec<(f64, f64, u32)> = expand_grid(&g, "base")
+            .iter()
+            .map(|e| (e.speed, e.direction_deg, e.episode))
+            .collect();
+        let mut want = Vec::new();
+        for s in [0.2, 0.4] {
+            for d in [0.0, 90.0] {
+                for k in 0..2 {
+                    want.push((s, d, k));
+                }
+            }
+        }
+        assert_eq!(got, want);
     }
 
     #[test]

@@ -333,6 +333,14 @@ impl Stage for EvalStage {
                 Values::F64(v_expert.iter().map(|v| v[1]).collect()),
             )
             .column("scaled_error", Values::F64(eps.clone()))
+            .column(
+                "cmd_speed",
+                Values::F64(specs.iter().map(|s| s.speed).collect()),
+            )
+            .column(
+                "cmd_direction_deg",
+                Values::F64(specs.iter().map(|s| s.direction_deg).collect()),
+            )
             .write(out, "episodes")?;
         let survived = results
             .iter()

@@ -1,4 +1,5 @@
-//! What the pipeline tests share: running an experiment file and finding committed cache entries.
+//! What the pipeline tests share: running an experiment file, finding committed cache entries
+//! and checking figure files.
 
 use std::path::{Path, PathBuf};
 
@@ -37,4 +38,36 @@ pub fn entries(results: &Path, stage: &str) -> Vec<PathBuf> {
         .unwrap_or_default();
     v.sort();
     v
+}
+
+/// Asserts `path` is a decodable, non-blank PNG larger than 200 x 200 pixels.
+#[allow(dead_code)] // not every test binary that includes `common` checks figures
+pub fn assert_png(path: &Path) {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))
+        .read_info()
+        .unwrap_or_else(|e| panic!("{} is not a PNG: {e}", path.display()));
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader
+        .next_frame(&mut buf)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert!(info.width > 200 && info.height > 200, "{}", path.display());
+    let distinct: std::collections::BTreeSet<&[u8]> = buf[..info.buffer_size()].chunks(3).collect();
+    assert!(distinct.len() > 20, "{} looks blank", path.display());
+}
+
+/// Asserts `path` is a complete SVG document with text.
+#[allow(dead_code)]
+pub fn assert_svg(path: &Path) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert!(
+        text.contains("<svg") && text.contains("<text"),
+        "{}",
+        path.display()
+    );
+    assert!(
+        text.trim_end().ends_with("</svg>"),
+        "{} is truncated",
+        path.display()
+    );
 }

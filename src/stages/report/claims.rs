@@ -1,6 +1,8 @@
-//! The paper's two out-of-distribution claims, checked against this run's numbers:
+//! The paper's out-of-distribution claims, checked against this run's numbers:
 //! (1) Con. keeps the largest survival region out of distribution;
-//! (2) Vel.+Gait+Con. is the worst out of distribution.
+//! (2) Vel.+Gait+Con. is the worst out of distribution (both on cartesian grids, Fig. 6);
+//! (3) Con. tracks the commanded lateral velocity best and (4) Vel.+Gait worst (on polar grids,
+//! Fig. 5: the smallest / largest mean |v̄_y − v_y,cmd| of [`super::lateral`]).
 //!
 //! The survival region of a policy on a grid is the share of its out-of-distribution cells
 //! (gait × vx × vy) in which at least half of the episodes (over seeds and repeats) survived
@@ -8,11 +10,12 @@
 //! expert is the reference). The episode survival rate with its 95 % interval is reported
 //! next to it, and whether the intervals of the two policies being compared overlap.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 
 use crate::config::schema::GoalBlock;
 
 use super::episodes::Episode;
+use super::lateral::{lateral_stats, LateralStats};
 use super::policies::{PolicyCatalog, EXPERT};
 use super::summary::SummaryRow;
 
@@ -70,7 +73,7 @@ pub struct OodStats {
 /// One claim checked on one grid.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ClaimCheck {
-    /// 1 or 2.
+    /// 1 to 4.
     pub number: u32,
     /// The paper's statement.
     pub statement: &'static str,
@@ -82,17 +85,22 @@ pub struct ClaimCheck {
     pub explanation: String,
 }
 
-/// The claims section: per grid with OOD episodes, the OOD table and both checks.
+/// The claims section: per cartesian grid with OOD episodes the OOD table and claims 1–2, per
+/// polar grid the lateral-tracking table and claims 3–4.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ClaimsReport {
     /// Grid name -> OOD numbers of every learned policy, best region first.
     pub ood: BTreeMap<String, Vec<OodStats>>,
+    /// Polar grid name -> tracking numbers, expert first, then smallest lateral error first.
+    pub lateral: BTreeMap<String, Vec<LateralStats>>,
     /// The checks, grid by grid.
     pub checks: Vec<ClaimCheck>,
 }
 
 const CLAIM_1: &str = "Con. keeps the largest survival region out of distribution.";
 const CLAIM_2: &str = "Vel.+Gait+Con. is the worst out of distribution.";
+const CLAIM_3: &str = "Con. tracks the commanded lateral velocity most closely.";
+const CLAIM_4: &str = "Vel.+Gait cannot track the lateral velocities it never saw (the worst).";
 
 /// Per grid and learned policy: OOD region and episode survival.
 pub fn ood_stats(
@@ -153,13 +161,20 @@ pub fn ood_stats(
     out
 }
 
-/// Checks both claims on every grid with OOD episodes of learned policies.
+/// Checks claims 1–2 on every cartesian grid with OOD episodes of learned policies and claims
+/// 3–4 on every grid named in `polar_grids`.
 pub fn check_claims(
     episodes: &[Episode],
     by_policy: &[SummaryRow],
     catalog: &PolicyCatalog,
+    polar_grids: &BTreeSet<String>,
 ) -> ClaimsReport {
-    let ood = ood_stats(episodes, by_policy, catalog);
+    let cartesian: Vec<Episode> = episodes
+        .iter()
+        .filter(|e| !polar_grids.contains(&e.grid))
+        .cloned()
+        .collect();
+    let ood = ood_stats(&cartesian, by_policy, catalog);
     let con = catalog.find_by_blocks(&[GoalBlock::Contact], "con");
     let vgc = catalog.find_by_blocks(
         &[GoalBlock::Velocity, GoalBlock::Gait, GoalBlock::Contact],
@@ -186,7 +201,125 @@ pub fn check_claims(
             Extreme::Smallest,
         ));
     }
-    ClaimsReport { ood, checks }
+    let lateral = lateral_stats(episodes, polar_grids, catalog);
+    let vg = catalog.find_by_blocks(&[GoalBlock::Velocity, GoalBlock::Gait], "vel_gait");
+    for (grid, stats) in &lateral {
+        let learned: Vec<&LateralStats> = stats.iter().filter(|s| s.policy != EXPERT).collect();
+        checks.push(check_lateral(
+            3,
+            CLAIM_3,
+            grid,
+            &learned,
+            con.map(|s| s.name.as_str()),
+            "[contact]",
+            Extreme::Smallest,
+        ));
+        checks.push(check_lateral(
+            4,
+            CLAIM_4,
+            grid,
+            &learned,
+            vg.map(|s| s.name.as_str()),
+            "[velocity, gait, phase]",
+            Extreme::Largest,
+        ));
+    }
+    ClaimsReport {
+        ood,
+        lateral,
+        checks,
+    }
+}
+
+/// Claims 3–4: `target`'s mean lateral error is the `extreme` one among the learned policies.
+fn check_lateral(
+    number: u32,
+    statement: &'static str,
+    grid: &str,
+    stats: &[&LateralStats],
+    target: Option<&str>,
+    blocks: &str,
+    extreme: Extreme,
+) -> ClaimCheck {
+    let check = |verdict, explanation| ClaimCheck {
+        number,
+        statement,
+        grid: grid.to_string(),
+        verdict,
+        explanation,
+    };
+    let Some(target) = target else {
+        return check(
+            Verdict::NotTestable,
+            format!("no policy in `[goals]` has exactly the goal blocks {blocks}."),
+        );
+    };
+    let Some(me) = stats.iter().find(|s| s.policy == target) else {
+        return check(
+            Verdict::NotTestable,
+            format!("policy `{target}` was not evaluated on this grid."),
+        );
+    };
+    let others: Vec<&LateralStats> = stats
+        .iter()
+        .copied()
+        .filter(|s| s.policy != target)
+        .collect();
+    let better = |a: f64, b: f64| match extreme {
+        Extreme::Largest => a > b,
+        Extreme::Smallest => a < b,
+    };
+    let Some(rival) = others.iter().copied().reduce(|a, b| {
+        if better(b.lateral_error, a.lateral_error) {
+            b
+        } else {
+            a
+        }
+    }) else {
+        return check(
+            Verdict::NotTestable,
+            format!("`{target}` is the only learned policy evaluated on this grid."),
+        );
+    };
+    let verdict = if !(me.lateral_error.is_finite() && rival.lateral_error.is_finite()) {
+        Verdict::NotTestable
+    } else if (me.lateral_error - rival.lateral_error).abs() < 1e-12 {
+        Verdict::Tied
+    } else if better(me.lateral_error, rival.lateral_error) {
+        Verdict::Supported
+    } else {
+        Verdict::NotSupported
+    };
+    let word = match extreme {
+        Extreme::Largest => "largest",
+        Extreme::Smallest => "smallest",
+    };
+    let describe = |s: &LateralStats| {
+        format!(
+            "{} {:.3} m/s (‖v̄ − v_cmd‖ {:.3} m/s, survival {})",
+            s.label,
+            s.lateral_error,
+            s.velocity_error,
+            pct(s.survival_rate)
+        )
+    };
+    let head = match verdict {
+        Verdict::Supported => format!("{} has the {word} mean lateral error", me.label),
+        Verdict::Tied => format!("{} ties for the {word} mean lateral error", me.label),
+        _ => format!(
+            "{} does not have the {word} mean lateral error ({} does)",
+            me.label, rival.label
+        ),
+    };
+    check(
+        verdict,
+        format!(
+            "{head}: {} over {} directions; closest: {}.",
+            describe(me),
+            me.directions,
+            describe(rival)
+        ),
+    )
 }
 
 #[derive(Clone, Copy, PartialEq)]

@@ -39,6 +39,11 @@ impl<'p> Table<'p> {
         self.frame.height()
     }
 
+    /// Whether the table has a column `name`.
+    pub fn has_column(&self, name: &str) -> bool {
+        self.frame.column(name).is_ok()
+    }
+
     fn column(&self, name: &str) -> Result<&Column, ReportError> {
         self.frame
             .column(name)

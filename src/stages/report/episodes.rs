@@ -55,6 +55,10 @@ pub struct Episode {
     pub v_expert_y: f64,
     /// ε = ‖v̄_expert − v̄_policy‖ / max(T_surv/T_max, 0.1).
     pub scaled_error: f64,
+    /// Commanded speed ‖(vx, vy)‖, m/s.
+    pub cmd_speed: f64,
+    /// Commanded direction, degrees counter-clockwise from +x (as the grid named it).
+    pub cmd_direction_deg: f64,
 }
 
 impl Episode {
@@ -102,6 +106,15 @@ pub fn read_episode_table(path: &Path) -> Result<Vec<Episode>, ReportError> {
     let v_expert_x = t.floats("v_expert_x")?;
     let v_expert_y = t.floats("v_expert_y")?;
     let scaled_error = t.floats("scaled_error")?;
+    // Tables written before polar grids existed lack the command's polar form: derive it.
+    let (cmd_speed, cmd_direction_deg) = if t.has_column("cmd_speed") {
+        (t.floats("cmd_speed")?, t.floats("cmd_direction_deg")?)
+    } else {
+        vx.iter()
+            .zip(&vy)
+            .map(|(x, y)| crate::eval::grid::polar_of(*x, *y))
+            .unzip()
+    };
     let bad = |row: usize, column: &str, message: String| ReportError::BadValue {
         path: path.to_path_buf(),
         row,
@@ -145,6 +158,8 @@ pub fn read_episode_table(path: &Path) -> Result<Vec<Episode>, ReportError> {
             v_expert_x: v_expert_x[i],
             v_expert_y: v_expert_y[i],
             scaled_error: scaled_error[i],
+            cmd_speed: cmd_speed[i],
+            cmd_direction_deg: cmd_direction_deg[i],
         });
     }
     Ok(out)
@@ -202,6 +217,8 @@ pub fn episodes_frame(episodes: &[Episode]) -> Result<DataFrame, ReportError> {
         f("v_expert_x", |e| e.v_expert_x),
         f("v_expert_y", |e| e.v_expert_y),
         f("scaled_error", |e| e.scaled_error),
+        f("cmd_speed", |e| e.cmd_speed),
+        f("cmd_direction_deg", |e| e.cmd_direction_deg),
     ];
     DataFrame::new(episodes.len(), columns).map_err(|e| ReportError::Table {
         path: PathBuf::from("episodes_all"),

@@ -1,16 +1,19 @@
-//! The report's figures: Fig. 6 heatmap grids, Fig. 7 survival bars, line plots of one-axis
-//! sweeps and training curves, drawn with `crate::plot` from the loaded tables.
+//! The report's figures: Fig. 5 polar plots, Fig. 6 heatmap grids, Fig. 7 survival bars, line
+//! plots of one-axis sweeps and training curves, drawn with `crate::plot` from the loaded tables.
 
 use std::collections::BTreeSet;
 use std::path::Path;
 
+use crate::config::schema::CommandAxes;
 use crate::plot::{
-    draw_bar_chart, draw_curves, draw_heatmap_grid, panel_from_cells, BarChart, BarSeries,
-    Colormap, Curve, CurveFigure, HeatmapGrid, HeatmapRow, ImageFormat, RangeBox,
+    draw_bar_chart, draw_curves, draw_heatmap_grid, draw_polar, panel_from_cells, BarChart,
+    BarSeries, Colormap, Curve, CurveFigure, HeatmapGrid, HeatmapRow, ImageFormat, PolarFigure,
+    PolarLayout, PolarMark, PolarPoint, PolarSeries, RangeBox,
 };
 
 use super::episodes::Episode;
 use super::error::ReportError;
+use super::lateral::direction_means;
 use super::params::ReportParams;
 use super::policies::PolicyCatalog;
 use super::summary::SummaryRow;
@@ -27,6 +30,8 @@ const AXIS_TOL: f64 = 1e-6;
 pub enum FigureKind {
     /// Fig. 6: ε and T_surv over (vx, vy), one panel per policy.
     Heatmap,
+    /// Fig. 5: achieved velocity per commanded direction of a polar grid, one panel per policy.
+    Polar,
     /// Fig. 7: survival % per policy in and out of distribution.
     SwitchingBars,
     /// T_surv or ε along a one-axis sweep.
@@ -133,10 +138,11 @@ pub fn draw_figures(inputs: &FigureInputs<'_>, out: &Path) -> Result<Figures, Re
     drawer.training_curves(&mut figs)?;
     // Report order: the paper's figures first, then the extras.
     figs.figures.sort_by_key(|f| match f.kind {
-        FigureKind::Heatmap => 0,
-        FigureKind::SwitchingBars => 1,
-        FigureKind::Sweep => 2,
-        FigureKind::TrainingCurves => 3,
+        FigureKind::Polar => 0,
+        FigureKind::Heatmap => 1,
+        FigureKind::SwitchingBars => 2,
+        FigureKind::Sweep => 3,
+        FigureKind::TrainingCurves => 4,
     });
     Ok(figs)
 }
@@ -174,10 +180,6 @@ impl Drawer<'_> {
             .filter(|e| e.grid == grid)
             .collect();
         let config = self.inputs.params.eval.get(grid);
-        let config_vx = config.map(|g| g.vx.values()).unwrap_or_default();
-        let config_vy = config.map(|g| g.vy.values()).unwrap_or_default();
-        let vx = distinct_axis(eps.iter().map(|e| e.vx).chain(config_vx));
-        let vy = distinct_axis(eps.iter().map(|e| e.vy).chain(config_vy));
         let mut gaits: Vec<String> = config.map(|g| g.gaits.clone()).unwrap_or_default();
         for e in &eps {
             if !gaits.contains(&e.gait) {
@@ -187,6 +189,21 @@ impl Drawer<'_> {
         gaits.retain(|g| eps.iter().any(|e| &e.gait == g));
         let switching =
             config.is_some_and(|g| g.switching.is_some()) || eps.iter().any(|e| e.switching);
+        let (config_vx, config_vy) = match config.map(|g| g.axes()) {
+            Some(CommandAxes::Polar { .. }) => {
+                for gait in &gaits {
+                    self.polar(grid, gait, &eps, figs)?;
+                }
+                if switching {
+                    self.switching_bars(grid, figs)?;
+                }
+                return Ok(());
+            }
+            Some(CommandAxes::Cartesian { vx, vy }) => (vx, vy),
+            None => (Vec::new(), Vec::new()),
+        };
+        let vx = distinct_axis(eps.iter().map(|e| e.vx).chain(config_vx));
+        let vy = distinct_axis(eps.iter().map(|e| e.vy).chain(config_vy));
         match (vx.len() >= 2, vy.len() >= 2) {
             (true, true) => {
                 for gait in &gaits {
@@ -281,6 +298,86 @@ impl Drawer<'_> {
                 "Grid `{grid}`, gait {gait}: scaled error ε (top) and survival time (bottom) per \
                  commanded (vx, vy), mean over episodes and seeds; red box: training range \
                  vx ∈ [{}, {}], vy ∈ [{}, {}] m/s; blank cells were not evaluated.",
+                r.vx[0], r.vx[1], r.vy[0], r.vy[1]
+            ),
+            files: self.relative(&written),
+        });
+        Ok(())
+    }
+
+    /// Fig. 5. Each panel is one controller (the expert first); each ray is the mean achieved
+    /// velocity vector (v̄x, v̄y) at one commanded direction, drawn at its own angle with its
+    /// speed as length, over the commanded vectors as green rays. A policy that tracks a
+    /// command puts its ray on the green one; one that cannot move sideways folds its rays
+    /// onto the 0°/180° axis, so the lateral component the paper plots is each ray's height.
+    /// Drawing the achieved vector rather than one scalar per command shows both the speed
+    /// shortfall and the direction error in one picture.
+    fn polar(
+        &self,
+        grid: &str,
+        gait: &str,
+        eps: &[&Episode],
+        figs: &mut Figures,
+    ) -> Result<(), ReportError> {
+        let catalog = self.inputs.catalog;
+        let owned: Vec<Episode> = eps
+            .iter()
+            .filter(|e| e.gait == gait)
+            .map(|e| (*e).clone())
+            .collect();
+        let policies = catalog.ordered(owned.iter().map(|e| e.policy.as_str()));
+        let mut reference: Vec<PolarPoint> = Vec::new();
+        let series: Vec<PolarSeries> = policies
+            .iter()
+            .map(|p| {
+                let style = catalog.style(p);
+                let means = direction_means(&owned, grid, gait, p);
+                for m in &means {
+                    if !reference.iter().any(|r| {
+                        (r.angle_deg - m.direction_deg).abs() < AXIS_TOL
+                            && (r.radius - m.speed).abs() < AXIS_TOL
+                    }) {
+                        reference.push(PolarPoint {
+                            angle_deg: m.direction_deg,
+                            radius: m.speed,
+                        });
+                    }
+                }
+                PolarSeries {
+                    label: style.label,
+                    color: style.color,
+                    mark: PolarMark::Rays,
+                    points: means
+                        .iter()
+                        .map(|m| PolarPoint {
+                            angle_deg: m.achieved[1].atan2(m.achieved[0]).to_degrees(),
+                            radius: m.achieved[0].hypot(m.achieved[1]),
+                        })
+                        .collect(),
+                }
+            })
+            .collect();
+        let figure = PolarFigure {
+            title: format!("{grid}: {gait}, achieved velocity per commanded direction"),
+            radial_label: "mean achieved velocity [m/s], world x/y".to_string(),
+            r_max: None,
+            layout: PolarLayout::PanelPerSeries,
+            reference: Some(PolarSeries {
+                label: "commanded".to_string(),
+                color: 0,
+                mark: PolarMark::Rays,
+                points: reference,
+            }),
+            series,
+        };
+        let stem = self.stem(&format!("polar_{}_{}", file_safe(grid), file_safe(gait)));
+        let written = draw_polar(&figure, &stem, &self.formats)?;
+        let r = &self.inputs.params.rollout;
+        figs.figures.push(FigureFile {
+            kind: FigureKind::Polar,
+            grid: grid.to_string(),
+            caption: format!(
+                "Grid `{grid}`, gait {gait}: per controller, one ray per commanded direction                  from the centre to the mean achieved velocity (v̄x, v̄y) (over episodes and                  seeds); green: the commanded velocity. A ray on the green one tracks the                  command; its height is the achieved lateral velocity, so rays folded onto the                  0°/180° axis mean no lateral motion. Training range vx ∈ [{}, {}], vy ∈ [{}, {}]                  m/s.",
                 r.vx[0], r.vx[1], r.vy[0], r.vy[1]
             ),
             files: self.relative(&written),

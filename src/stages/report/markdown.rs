@@ -166,14 +166,24 @@ fn configuration(md: &mut String, c: &ReportContent<'_>) {
             "| grid | gaits | vx [m/s] | vy [m/s] | T_max [s] | episodes per cell | gait switches |"
         );
         let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+        let axis = |s: &Option<Sweep>| s.as_ref().map_or("[0]".to_string(), sweep_text);
         for (name, g) in &p.eval {
+            // A polar grid's commands: speed in the vx column, direction in the vy column.
+            let (first, second) = if g.is_polar() {
+                (
+                    format!("speed {}", axis(&g.speed)),
+                    format!("direction {} °", axis(&g.direction_deg)),
+                )
+            } else {
+                (axis(&g.vx), axis(&g.vy))
+            };
             let _ = writeln!(
                 md,
                 "| {} | {} | {} | {} | {} | {} | {} |",
                 cell(name),
                 g.gaits.join(", "),
-                sweep_text(&g.vx),
-                sweep_text(&g.vy),
+                first,
+                second,
                 g.duration_s,
                 g.episodes_per_cell,
                 g.switching.as_ref().map_or("none".to_string(), |s| format!(
@@ -254,6 +264,7 @@ fn figures(md: &mut String, c: &ReportContent<'_>) {
     for f in &c.figures.figures {
         let heading = match f.kind {
             FigureKind::Heatmap => format!("Grid `{}`: heatmaps (Fig. 6)", f.grid),
+            FigureKind::Polar => format!("Grid `{}`: velocity per direction (Fig. 5)", f.grid),
             FigureKind::SwitchingBars => format!("Grid `{}`: gait switching (Fig. 7)", f.grid),
             FigureKind::Sweep => format!("Grid `{}`: sweep", f.grid),
             FigureKind::TrainingCurves => "Training curves".to_string(),
@@ -289,12 +300,25 @@ fn claims(md: &mut String, c: &ReportContent<'_>) {
          ranked. Verdicts are computed from this run's tables.\n",
         100.0 * super::claims::CELL_SURVIVAL_THRESHOLD
     );
-    if c.claims.ood.is_empty() {
+    if !c.claims.lateral.is_empty() {
         let _ = writeln!(
             md,
-            "No learned policy has out-of-distribution episodes in this run, so neither claim \
-             can be tested.\n"
+            "On polar grids (speed × direction, Fig. 5) the paper claims (3) that Con. tracks the \
+             commanded lateral velocity most closely and (4) that Vel.+Gait cannot track lateral \
+             velocities it never saw. Lateral error: mean over episodes of |v̄_y − v_y,cmd|, \
+             velocity error: mean ‖v̄ − v_cmd‖ (m/s, v̄ = mean base velocity over the survived \
+             time); claims 3–4 rank the learned policies by lateral error.\n"
         );
+    }
+    lateral(md, c);
+    if c.claims.ood.is_empty() {
+        if c.claims.lateral.is_empty() {
+            let _ = writeln!(
+                md,
+                "No learned policy has out-of-distribution episodes in this run, so neither \
+                 claim can be tested.\n"
+            );
+        }
         return;
     }
     for (grid, stats) in &c.claims.ood {
@@ -325,6 +349,48 @@ fn claims(md: &mut String, c: &ReportContent<'_>) {
         }
         let _ = writeln!(md);
         for check in c.claims.checks.iter().filter(|k| &k.grid == grid) {
+            let _ = writeln!(
+                md,
+                "- **Claim {}** — {} **{}** on grid `{grid}`: {}",
+                check.number,
+                check.statement,
+                check.verdict.text(),
+                check.explanation
+            );
+        }
+        let _ = writeln!(md);
+    }
+}
+
+/// Per polar grid: the tracking table (expert first) and claims 3–4.
+fn lateral(md: &mut String, c: &ReportContent<'_>) {
+    for (grid, stats) in &c.claims.lateral {
+        let _ = writeln!(md, "### Grid `{grid}`, lateral tracking\n");
+        let _ = writeln!(
+            md,
+            "| policy | directions | episodes | lateral error \\|v̄_y − v_y,cmd\\| [m/s] | velocity \
+             error ‖v̄ − v_cmd‖ [m/s] | survival [%] |"
+        );
+        let _ = writeln!(md, "|---|---|---|---|---|---|");
+        for s in stats {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | {} | {} |",
+                cell(&s.label),
+                s.directions,
+                s.episodes,
+                num(s.lateral_error, 3),
+                num(s.velocity_error, 3),
+                num(100.0 * s.survival_rate, 1)
+            );
+        }
+        let _ = writeln!(md);
+        for check in c
+            .claims
+            .checks
+            .iter()
+            .filter(|k| &k.grid == grid && k.number >= 3)
+        {
             let _ = writeln!(
                 md,
                 "- **Claim {}** — {} **{}** on grid `{grid}`: {}",

@@ -7,7 +7,7 @@
 //! | `episodes_all.{parquet,csv}` | every episode of every eval upstream | docs/report.md |
 //! | `summary.{parquet,csv}` | per grid × policy × gait × in/out of distribution | [`summary`] |
 //! | `summary_by_policy.{parquet,csv}` | the same pooled over starting gaits | [`summary`] |
-//! | `figures/*.{png,svg}` | Fig. 6 heatmaps, Fig. 7 bars, sweeps, training curves | [`figures`] |
+//! | `figures/*.{png,svg}` | Fig. 5 polar, Fig. 6 heatmaps, Fig. 7 bars, sweeps, training curves | [`figures`] |
 //! | `report.md` | configuration, tables, figures, comparison with the paper | [`markdown`] |
 
 pub mod bootstrap;
@@ -16,6 +16,7 @@ pub mod columns;
 pub mod episodes;
 pub mod error;
 pub mod figures;
+pub mod lateral;
 pub mod markdown;
 pub mod params;
 pub mod policies;
@@ -99,7 +100,7 @@ pub fn render_report_detailed(
         },
         out,
     )?;
-    let claims = check_claims(&episodes, &by_policy, &catalog);
+    let claims = check_claims(&episodes, &by_policy, &catalog, &params.polar_grids());
     let md = markdown::render_markdown(&markdown::ReportContent {
         params,
         catalog: &catalog,

@@ -61,6 +61,15 @@ pub struct ReportParams {
 }
 
 impl ReportParams {
+    /// Names of the `[[eval]]` grids that command speed × direction (drawn as Fig. 5).
+    pub fn polar_grids(&self) -> std::collections::BTreeSet<String> {
+        self.eval
+            .iter()
+            .filter(|(_, g)| g.is_polar())
+            .map(|(n, _)| n.clone())
+            .collect()
+    }
+
     /// The report params of a resolved configuration.
     pub fn from_config(config: &Config) -> Self {
         let r = &config.rollout;
