@@ -187,8 +187,7 @@ fn biped_smoke_runs_collect_train_eval_and_plot() {
     )
     .unwrap();
     let err = episode(&copy)
-        .err()
-        .expect("layout mismatch refused")
+        .expect_err("layout mismatch refused")
         .to_string();
     assert!(
         err.contains("`generic`") && err.contains("`bolt_upstream`"),

@@ -882,15 +882,18 @@ fn through_the_engine_the_report_lands_in_the_view_and_reruns_are_cached() {
 /// of the commanded (vx, vy). The table has no `cmd_*` columns, so the reader derives them.
 fn write_polar(dir: &Path, lateral_gain: &[(&str, f64)]) {
     std::fs::create_dir_all(dir).unwrap();
-    let mut cols: (
-        Vec<String>,
-        Vec<f64>,
-        Vec<f64>,
-        Vec<f64>,
-        Vec<f64>,
-        Vec<bool>,
-        Vec<f64>,
-    ) = Default::default();
+    /// Column vectors of the synthetic episode table.
+    #[derive(Default)]
+    struct Cols {
+        policy: Vec<String>,
+        vx: Vec<f64>,
+        vy: Vec<f64>,
+        v_policy_x: Vec<f64>,
+        v_policy_y: Vec<f64>,
+        inside: Vec<bool>,
+        t_surv: Vec<f64>,
+    }
+    let mut cols = Cols::default();
     for (policy, gain) in lateral_gain {
         for k in 0..36 {
             let t = (10.0 * k as f64).to_radians();
@@ -898,37 +901,37 @@ fn write_polar(dir: &Path, lateral_gain: &[(&str, f64)]) {
                 (0.5 * t.cos() * 1e9).round() / 1e9 + 0.0,
                 (0.5 * t.sin() * 1e9).round() / 1e9 + 0.0,
             );
-            cols.0.push(policy.to_string());
-            cols.1.push(vx);
-            cols.2.push(vy);
-            cols.3.push(0.9 * vx);
-            cols.4.push(gain * vy);
-            cols.5.push(vy == 0.0);
+            cols.policy.push(policy.to_string());
+            cols.vx.push(vx);
+            cols.vy.push(vy);
+            cols.v_policy_x.push(0.9 * vx);
+            cols.v_policy_y.push(gain * vy);
+            cols.inside.push(vy == 0.0);
             // Everyone but the worst lateral tracker survives.
-            cols.6
+            cols.t_surv
                 .push(if *gain < 0.2 && vy != 0.0 { 3.0 } else { 10.0 });
         }
     }
-    let n = cols.0.len();
+    let n = cols.policy.len();
     let mut df = DataFrame::new(
         n,
         vec![
             Column::new("grid".into(), vec!["polar"; n]),
-            Column::new("policy".into(), cols.0.clone()),
+            Column::new("policy".into(), cols.policy.clone()),
             Column::new("seed".into(), vec![0u64; n]),
             Column::new("gait".into(), vec!["walk"; n]),
-            Column::new("vx".into(), cols.1.clone()),
-            Column::new("vy".into(), cols.2.clone()),
+            Column::new("vx".into(), cols.vx.clone()),
+            Column::new("vy".into(), cols.vy.clone()),
             Column::new("episode".into(), vec![0u32; n]),
-            Column::new("in_distribution".into(), cols.5.clone()),
+            Column::new("in_distribution".into(), cols.inside.clone()),
             Column::new("switching".into(), vec![false; n]),
-            Column::new("t_surv".into(), cols.6.clone()),
+            Column::new("t_surv".into(), cols.t_surv.clone()),
             Column::new("t_max".into(), vec![10.0; n]),
             Column::new("termination".into(), vec![""; n]),
-            Column::new("v_policy_x".into(), cols.3.clone()),
-            Column::new("v_policy_y".into(), cols.4.clone()),
-            Column::new("v_expert_x".into(), cols.1.clone()),
-            Column::new("v_expert_y".into(), cols.2.clone()),
+            Column::new("v_policy_x".into(), cols.v_policy_x.clone()),
+            Column::new("v_policy_y".into(), cols.v_policy_y.clone()),
+            Column::new("v_expert_x".into(), cols.vx.clone()),
+            Column::new("v_expert_y".into(), cols.vy.clone()),
             Column::new("scaled_error".into(), vec![0.1; n]),
         ],
     )
