@@ -73,14 +73,18 @@ pub fn has_blocks(spec: &[GoalBlock], want: &[GoalBlock]) -> bool {
     a == b
 }
 
-/// The paper's colour order: Con., Vel.+Gait, Vel.+Gait+Con., Con.+Gait, then the biped's
-/// Vel.+Con.
-const PRESET_COLORS: [&[GoalBlock]; 5] = [
-    &[GoalBlock::Contact],
-    &[GoalBlock::Velocity, GoalBlock::Gait],
-    &[GoalBlock::Velocity, GoalBlock::Gait, GoalBlock::Contact],
-    &[GoalBlock::Contact, GoalBlock::Gait],
-    &[GoalBlock::Velocity, GoalBlock::Contact],
+/// The paper's colours as palette indices: Con. blue, Vel.+Gait orange, Vel.+Gait+Con. red,
+/// Con.+Gait teal, and the biped's Vel.+Con. yellow (Fig. 5; palette 4 is green, the polar
+/// plot's commanded reference).
+const PRESET_COLORS: [(&[GoalBlock], usize); 5] = [
+    (&[GoalBlock::Contact], 0),
+    (&[GoalBlock::Velocity, GoalBlock::Gait], 1),
+    (
+        &[GoalBlock::Velocity, GoalBlock::Gait, GoalBlock::Contact],
+        2,
+    ),
+    (&[GoalBlock::Contact, GoalBlock::Gait], 3),
+    (&[GoalBlock::Velocity, GoalBlock::Contact], 5),
 ];
 
 /// Styles of every configured policy plus the expert, in display order (expert first, then
@@ -113,7 +117,8 @@ impl PolicyCatalog {
             };
             let preset = PRESET_COLORS
                 .iter()
-                .position(|p| has_blocks(&spec.blocks, p))
+                .find(|(p, _)| has_blocks(&spec.blocks, p))
+                .map(|&(_, c)| c)
                 .filter(|&c| !used[c]);
             if let Some(c) = preset {
                 used[c] = true;
@@ -267,7 +272,7 @@ mod tests {
         );
         assert_eq!(
             (s("vel_con").label.as_str(), s("vel_con").color),
-            ("Vel.+Con.", 4)
+            ("Vel.+Con.", 5)
         );
         assert_eq!(c.find_by_blocks(&[Contact], "con").unwrap().name, "con");
     }
