@@ -56,6 +56,6 @@ fn the_polar_grid_walks_at_half_a_metre_per_second_in_36_directions() {
         assert_eq!(e.gait, "walk");
         assert_eq!(e.direction_deg, 10.0 * k as f64);
         assert!((e.vx.hypot(e.vy) - 0.5).abs() < 1e-8, "{e:?}");
-        assert_eq!(e.seconds, 2.0);
+        assert_eq!(e.seconds, 10.0);
     }
 }
