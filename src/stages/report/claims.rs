@@ -248,52 +248,31 @@ fn check_lateral(
         verdict,
         explanation,
     };
-    let Some(target) = target else {
-        return check(
-            Verdict::NotTestable,
-            format!("no policy in `[goals]` has exactly the goal blocks {blocks}."),
-        );
-    };
-    let Some(me) = stats.iter().find(|s| s.policy == target) else {
-        return check(
-            Verdict::NotTestable,
-            format!("policy `{target}` was not evaluated on this grid."),
-        );
-    };
-    let others: Vec<&LateralStats> = stats
-        .iter()
-        .copied()
-        .filter(|s| s.policy != target)
-        .collect();
-    let better = |a: f64, b: f64| match extreme {
-        Extreme::Largest => a > b,
-        Extreme::Smallest => a < b,
-    };
-    let Some(rival) = others.iter().copied().reduce(|a, b| {
-        if better(b.lateral_error, a.lateral_error) {
-            b
-        } else {
-            a
+    let ranked = match rank(
+        stats,
+        |s| &s.policy,
+        |s| s.lateral_error,
+        target,
+        blocks,
+        extreme,
+    ) {
+        Ok(r) => r,
+        Err(RankGap::NoTarget(why)) => return check(Verdict::NotTestable, why),
+        Err(RankGap::Missing(target)) => {
+            return check(
+                Verdict::NotTestable,
+                format!("policy `{target}` was not evaluated on this grid."),
+            )
         }
-    }) else {
-        return check(
-            Verdict::NotTestable,
-            format!("`{target}` is the only learned policy evaluated on this grid."),
-        );
+        Err(RankGap::Alone(target)) => {
+            return check(
+                Verdict::NotTestable,
+                format!("`{target}` is the only learned policy evaluated on this grid."),
+            )
+        }
     };
-    let verdict = if !(me.lateral_error.is_finite() && rival.lateral_error.is_finite()) {
-        Verdict::NotTestable
-    } else if (me.lateral_error - rival.lateral_error).abs() < 1e-12 {
-        Verdict::Tied
-    } else if better(me.lateral_error, rival.lateral_error) {
-        Verdict::Supported
-    } else {
-        Verdict::NotSupported
-    };
-    let word = match extreme {
-        Extreme::Largest => "largest",
-        Extreme::Smallest => "smallest",
-    };
+    let (me, rival) = (*ranked.me, *ranked.rival);
+    let word = extreme.word();
     let describe = |s: &LateralStats| {
         format!(
             "{} {:.3} m/s (‖v̄ − v_cmd‖ {:.3} m/s, survival {})",
@@ -303,7 +282,7 @@ fn check_lateral(
             pct(s.survival_rate)
         )
     };
-    let head = match verdict {
+    let head = match ranked.verdict {
         Verdict::Supported => format!("{} has the {word} mean lateral error", me.label),
         Verdict::Tied => format!("{} ties for the {word} mean lateral error", me.label),
         _ => format!(
@@ -312,7 +291,7 @@ fn check_lateral(
         ),
     };
     check(
-        verdict,
+        ranked.verdict,
         format!(
             "{head}: {} over {} directions; closest: {}.",
             describe(me),
@@ -326,6 +305,84 @@ fn check_lateral(
 enum Extreme {
     Largest,
     Smallest,
+}
+
+impl Extreme {
+    /// Whether `a` is further towards this extreme than `b`.
+    fn beats(self, a: f64, b: f64) -> bool {
+        match self {
+            Extreme::Largest => a > b,
+            Extreme::Smallest => a < b,
+        }
+    }
+
+    fn word(self) -> &'static str {
+        match self {
+            Extreme::Largest => "largest",
+            Extreme::Smallest => "smallest",
+        }
+    }
+}
+
+/// A claim's subject, its closest rival and the verdict on one metric.
+struct Ranked<'a, S> {
+    me: &'a S,
+    rival: &'a S,
+    verdict: Verdict,
+}
+
+/// Why a claim could not be ranked.
+enum RankGap {
+    /// No policy has the claim's goal blocks (the explanation).
+    NoTarget(String),
+    /// The policy has no rows here.
+    Missing(String),
+    /// No other policy to compare with.
+    Alone(String),
+}
+
+/// Ranks `target` against the other policies on `metric`: the rival is the best other policy
+/// for [`Extreme::Largest`], the worst for [`Extreme::Smallest`], so "supported" means no other
+/// policy goes further; a non-finite metric is not testable.
+fn rank<'a, S>(
+    stats: &'a [S],
+    policy: impl Fn(&S) -> &str,
+    metric: impl Fn(&S) -> f64,
+    target: Option<&str>,
+    blocks: &str,
+    extreme: Extreme,
+) -> Result<Ranked<'a, S>, RankGap> {
+    let target = target.ok_or_else(|| {
+        RankGap::NoTarget(format!(
+            "no policy in `[goals]` has exactly the goal blocks {blocks}."
+        ))
+    })?;
+    let me = stats
+        .iter()
+        .find(|s| policy(s) == target)
+        .ok_or_else(|| RankGap::Missing(target.to_string()))?;
+    let rival = stats
+        .iter()
+        .filter(|s| policy(s) != target)
+        .reduce(|a, b| {
+            if extreme.beats(metric(b), metric(a)) {
+                b
+            } else {
+                a
+            }
+        })
+        .ok_or_else(|| RankGap::Alone(target.to_string()))?;
+    let (m, r) = (metric(me), metric(rival));
+    let verdict = if !(m.is_finite() && r.is_finite()) {
+        Verdict::NotTestable
+    } else if (m - r).abs() < 1e-12 {
+        Verdict::Tied
+    } else if extreme.beats(m, r) {
+        Verdict::Supported
+    } else {
+        Verdict::NotSupported
+    };
+    Ok(Ranked { me, rival, verdict })
 }
 
 fn pct(x: f64) -> String {
@@ -369,49 +426,27 @@ fn check_extreme(
         verdict,
         explanation,
     };
-    let Some(target) = target else {
-        return check(
-            Verdict::NotTestable,
-            format!("no policy in `[goals]` has exactly the goal blocks {blocks}."),
-        );
+    let ranked = match rank(stats, |s| &s.policy, |s| s.region, target, blocks, extreme) {
+        Ok(r) => r,
+        Err(RankGap::NoTarget(why)) => return check(Verdict::NotTestable, why),
+        Err(RankGap::Missing(target)) => {
+            return check(
+                Verdict::NotTestable,
+                format!("policy `{target}` has no out-of-distribution episodes on this grid."),
+            )
+        }
+        Err(RankGap::Alone(target)) => {
+            return check(
+                Verdict::NotTestable,
+                format!("`{target}` is the only learned policy with out-of-distribution episodes."),
+            )
+        }
     };
-    let Some(me) = stats.iter().find(|s| s.policy == target) else {
-        return check(
-            Verdict::NotTestable,
-            format!("policy `{target}` has no out-of-distribution episodes on this grid."),
-        );
-    };
-    let others: Vec<&OodStats> = stats.iter().filter(|s| s.policy != target).collect();
-    if others.is_empty() {
-        return check(
-            Verdict::NotTestable,
-            format!("`{target}` is the only learned policy with out-of-distribution episodes."),
-        );
-    }
-    let better = |a: f64, b: f64| match extreme {
-        Extreme::Largest => a > b,
-        Extreme::Smallest => a < b,
-    };
-    // The closest competitor: the best other policy for "largest", the worst for "smallest".
-    let rival = others
+    let (me, rival, verdict) = (ranked.me, ranked.rival, ranked.verdict);
+    let word = extreme.word();
+    let rank_rate = 1 + stats
         .iter()
-        .copied()
-        .reduce(|a, b| if better(b.region, a.region) { b } else { a })
-        .unwrap_or(others[0]);
-    let verdict = if (me.region - rival.region).abs() < 1e-12 {
-        Verdict::Tied
-    } else if better(me.region, rival.region) {
-        Verdict::Supported
-    } else {
-        Verdict::NotSupported
-    };
-    let word = match extreme {
-        Extreme::Largest => "largest",
-        Extreme::Smallest => "smallest",
-    };
-    let rank_rate = 1 + others
-        .iter()
-        .filter(|o| better(o.survival_rate, me.survival_rate))
+        .filter(|o| o.policy != me.policy && extreme.beats(o.survival_rate, me.survival_rate))
         .count();
     let clear = if overlap(me.survival_interval, rival.survival_interval) {
         "overlap, so the episode-level difference is within the 95 % uncertainty"
