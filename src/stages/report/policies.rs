@@ -132,8 +132,10 @@ impl PolicyCatalog {
                 blocks: spec.blocks.clone(),
             });
         }
+        // Palette green (4) is the polar plot's commanded reference: hand it out last.
+        let order: Vec<usize> = (0..used.len()).filter(|&c| c != 4).chain([4]).collect();
         for idx in pending {
-            let free = used.iter().position(|u| !u);
+            let free = order.iter().copied().find(|&c| !used[c]);
             let c = free.unwrap_or(idx % used.len());
             if let Some(f) = free {
                 used[f] = true;
@@ -248,6 +250,24 @@ mod tests {
             "vel_gait_con"
         );
         assert!(c.find_by_blocks(&[Phase], "phase").is_none());
+    }
+
+    #[test]
+    fn extra_policies_get_green_last() {
+        use GoalBlock::*;
+        let goals = BTreeMap::from([
+            ("con".to_string(), spec(&[Contact], 1)),
+            ("vel_gait".to_string(), spec(&[Velocity, Gait, Phase], 1)),
+            (
+                "vel_gait_con".to_string(),
+                spec(&[Velocity, Gait, Phase, Contact], 1),
+            ),
+            ("con_gait".to_string(), spec(&[Contact, Gait], 1)),
+            ("con_k2".to_string(), spec(&[Contact], 2)),
+        ]);
+        let c = PolicyCatalog::new(&goals);
+        // Palette 0-3 are taken by the presets; green (4) is the polar plot's reference.
+        assert_eq!(c.style("con_k2").color, 5);
     }
 
     #[test]
