@@ -43,20 +43,7 @@ fn checkpoint() -> PolicyCheckpoint {
         (0..12).map(|_| rng.gen_range(1.0..8.0)).collect(),
     )
     .expect("normaliser");
-    let metadata = TrainingMetadata {
-        network: NetworkConfig::default(),
-        train: TrainConfig::default(),
-        epochs_run: 0,
-        stopped_early: false,
-        best_epoch: None,
-        best_val_loss: None,
-        final_train_loss: 0.0,
-        train_rows: 0,
-        val_rows: 0,
-        train_rollouts: vec![],
-        val_rollouts: vec![],
-        seconds: 0.0,
-    };
+    let metadata = TrainingMetadata::default();
     PolicyCheckpoint::new(weights, input, output, in_norm, out_norm, metadata).expect("checkpoint")
 }
 

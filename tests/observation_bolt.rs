@@ -12,8 +12,7 @@ use gaitlab::eval::{GoalPlanner, PolicyController};
 use gaitlab::expert::build_expert;
 use gaitlab::goal::{FeatureScaling, FootSwitch, GoalBlock, GoalInputs};
 use gaitlab::policy::{
-    ActionKind, MlpWeights, NetworkConfig, Normaliser, OutputLayout, Policy, PolicyCheckpoint,
-    TrainConfig, TrainingMetadata,
+    ActionKind, MlpWeights, Normaliser, OutputLayout, Policy, PolicyCheckpoint, TrainingMetadata,
 };
 use gaitlab::robot::{RobotDescription, StateLayout};
 use gaitlab::sim::{Controller, SimOptions, Simulator};
@@ -27,20 +26,7 @@ fn bolt() -> Arc<RobotDescription> {
 
 fn untrained_policy(inputs: &[(String, FeatureScaling)], outputs: Vec<String>) -> Policy {
     let (d, a) = (inputs.len(), outputs.len());
-    let metadata = TrainingMetadata {
-        network: NetworkConfig::default(),
-        train: TrainConfig::default(),
-        epochs_run: 0,
-        stopped_early: false,
-        best_epoch: None,
-        best_val_loss: None,
-        final_train_loss: 0.0,
-        train_rows: 0,
-        val_rows: 0,
-        train_rollouts: vec![],
-        val_rollouts: vec![],
-        seconds: 0.0,
-    };
+    let metadata = TrainingMetadata::default();
     let ckpt = PolicyCheckpoint::new(
         MlpWeights::init(d, &[8], a, 0).unwrap(),
         input_layout(inputs).unwrap(),

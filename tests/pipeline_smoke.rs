@@ -3,7 +3,6 @@
 
 use std::path::{Path, PathBuf};
 
-use gaitlab::cli::{execute, pipeline::pipeline};
 use gaitlab::dataset::Dataset;
 
 mod common;
@@ -115,27 +114,8 @@ fn smoke_runs_the_whole_dag_and_a_rerun_is_a_no_op() {
         assert!(policy.join(f).exists(), "{} published", f);
     }
     for extra in ["--shadow-expert", "--expert-drives"] {
-        let args: Vec<String> = [
-            "gaitlab",
-            "episode",
-            "--robot",
-            "go2",
-            "--controller",
-            "policy",
-            "--policy",
-            &policy.display().to_string(),
-            "--vx",
-            "0.2",
-            "--seconds",
-            "0.3",
-            extra,
-            "--json",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-        let mut out = Vec::new();
-        execute(args, &pipeline(), &mut out).unwrap_or_else(|e| panic!("episode {extra}: {e}"));
+        let out = common::policy_episode("go2", &policy, "0.3", &[extra])
+            .unwrap_or_else(|e| panic!("episode {extra}: {e}"));
         let report: serde_json::Value = serde_json::from_slice(&out).expect("json report");
         let shadow = &report["controller_stats"]["shadow_expert"];
         let err = shadow["torque_error_nm"].as_f64().expect("shadow error");

@@ -4,7 +4,6 @@
 
 use std::path::Path;
 
-use gaitlab::cli::{execute, pipeline::pipeline};
 use gaitlab::dataset::Dataset;
 use gaitlab::robot::StateLayout;
 use gaitlab::stages::report::read_episode_table;
@@ -148,28 +147,7 @@ fn biped_smoke_runs_collect_train_eval_and_plot() {
     // A published Bolt policy runs from the CLI; one whose train.json names another state
     // layout is refused with a message naming both layouts.
     let published = view.join("policies").join("vel_con_seed0");
-    let episode = |policy: &Path| {
-        let args: Vec<String> = [
-            "gaitlab",
-            "episode",
-            "--robot",
-            "bolt",
-            "--controller",
-            "policy",
-            "--policy",
-            &policy.display().to_string(),
-            "--vx",
-            "0.2",
-            "--seconds",
-            "0.2",
-            "--json",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-        let mut out = Vec::new();
-        execute(args, &pipeline(), &mut out).map(|_| out)
-    };
+    let episode = |policy: &Path| common::policy_episode("bolt", policy, "0.2", &[]);
     let out = episode(&published).unwrap_or_else(|e| panic!("episode: {e}"));
     let report: serde_json::Value = serde_json::from_slice(&out).expect("json report");
     assert!(report["survived_s"].as_f64().unwrap() > 0.0, "{report}");

@@ -47,23 +47,6 @@ fn random_rows(rng: &mut ChaCha8Rng, n: usize) -> Vec<f32> {
     (0..n).map(|_| rng.gen_range(-2.0..2.0)).collect()
 }
 
-fn metadata() -> TrainingMetadata {
-    TrainingMetadata {
-        network: NetworkConfig::default(),
-        train: TrainConfig::default(),
-        epochs_run: 0,
-        stopped_early: false,
-        best_epoch: None,
-        best_val_loss: None,
-        final_train_loss: 0.0,
-        train_rows: 0,
-        val_rows: 0,
-        train_rollouts: vec![],
-        val_rollouts: vec![],
-        seconds: 0.0,
-    }
-}
-
 /// A checkpoint of the paper-sized network with non-trivial normalisers.
 fn go2_sized_checkpoint(seed: u64) -> PolicyCheckpoint {
     let weights = MlpWeights::init(48, &[256, 256, 256], 12, seed).unwrap();
@@ -97,7 +80,15 @@ fn go2_sized_checkpoint(seed: u64) -> PolicyCheckpoint {
         (0..12).map(|_| rng.gen_range(0.5..10.0)).collect(),
     )
     .unwrap();
-    PolicyCheckpoint::new(weights, input, output, input_norm, target_norm, metadata()).unwrap()
+    PolicyCheckpoint::new(
+        weights,
+        input,
+        output,
+        input_norm,
+        target_norm,
+        TrainingMetadata::default(),
+    )
+    .unwrap()
 }
 
 #[test]
@@ -123,7 +114,7 @@ fn own_forward_matches_dfdx_within_1e_5() {
             .unwrap(),
             Normaliser::identity(input),
             Normaliser::identity(output),
-            metadata(),
+            TrainingMetadata::default(),
         )
         .unwrap();
         let mut fast = Policy::new(&ckpt);

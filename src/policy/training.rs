@@ -385,8 +385,8 @@ pub struct EpochRecord {
     pub seconds: f64,
 }
 
-/// What training did, stored in the checkpoint.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// What training did, stored in the checkpoint (`Default`: an untrained policy's record).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrainingMetadata {
     /// Architecture used.

@@ -26,6 +26,36 @@ pub fn run_experiment(results: &Path, experiment: &str, extra: &[&str]) -> Strin
     String::from_utf8_lossy(&out).into_owned()
 }
 
+/// `gaitlab episode --robot <robot> --controller policy --policy <dir> --vx 0.2 --seconds
+/// <seconds> <extra...> --json`; the JSON report's bytes, or the CLI error.
+#[allow(dead_code)] // each test binary compiles this module; not all of them run episodes
+pub fn policy_episode(
+    robot: &str,
+    policy: &Path,
+    seconds: &str,
+    extra: &[&str],
+) -> Result<Vec<u8>, gaitlab::cli::CliError> {
+    let policy = policy.display().to_string();
+    let mut args = vec![
+        "gaitlab",
+        "episode",
+        "--robot",
+        robot,
+        "--controller",
+        "policy",
+        "--policy",
+        &policy,
+        "--vx",
+        "0.2",
+        "--seconds",
+        seconds,
+    ];
+    args.extend(extra);
+    args.push("--json");
+    let mut out = Vec::new();
+    execute(args, &pipeline(), &mut out).map(|_| out)
+}
+
 /// Committed entries (those with a manifest) of `stage` in the cache, sorted.
 pub fn entries(results: &Path, stage: &str) -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(results.join("cache").join(stage))

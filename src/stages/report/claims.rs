@@ -257,17 +257,10 @@ fn check_lateral(
         extreme,
     ) {
         Ok(r) => r,
-        Err(RankGap::NoTarget(why)) => return check(Verdict::NotTestable, why),
-        Err(RankGap::Missing(target)) => {
+        Err(gap) => {
             return check(
                 Verdict::NotTestable,
-                format!("policy `{target}` was not evaluated on this grid."),
-            )
-        }
-        Err(RankGap::Alone(target)) => {
-            return check(
-                Verdict::NotTestable,
-                format!("`{target}` is the only learned policy evaluated on this grid."),
+                gap.explain("was not evaluated on this grid", "evaluated on this grid"),
             )
         }
     };
@@ -339,6 +332,18 @@ enum RankGap {
     Missing(String),
     /// No other policy to compare with.
     Alone(String),
+}
+
+impl RankGap {
+    /// The not-testable explanation; `missing` and `alone` end its sentences for the claim's
+    /// kind of rows.
+    fn explain(self, missing: &str, alone: &str) -> String {
+        match self {
+            RankGap::NoTarget(why) => why,
+            RankGap::Missing(target) => format!("policy `{target}` {missing}."),
+            RankGap::Alone(target) => format!("`{target}` is the only learned policy {alone}."),
+        }
+    }
 }
 
 /// Ranks `target` against the other policies on `metric`: the rival is the best other policy
@@ -428,17 +433,13 @@ fn check_extreme(
     };
     let ranked = match rank(stats, |s| &s.policy, |s| s.region, target, blocks, extreme) {
         Ok(r) => r,
-        Err(RankGap::NoTarget(why)) => return check(Verdict::NotTestable, why),
-        Err(RankGap::Missing(target)) => {
+        Err(gap) => {
             return check(
                 Verdict::NotTestable,
-                format!("policy `{target}` has no out-of-distribution episodes on this grid."),
-            )
-        }
-        Err(RankGap::Alone(target)) => {
-            return check(
-                Verdict::NotTestable,
-                format!("`{target}` is the only learned policy with out-of-distribution episodes."),
+                gap.explain(
+                    "has no out-of-distribution episodes on this grid",
+                    "with out-of-distribution episodes",
+                ),
             )
         }
     };

@@ -6,7 +6,7 @@ use std::fmt::Write;
 use crate::config::schema::Sweep;
 
 use super::bootstrap::{LEVEL, RESAMPLES};
-use super::claims::ClaimsReport;
+use super::claims::{ClaimCheck, ClaimsReport};
 use super::figures::{FigureKind, Figures};
 use super::params::ReportParams;
 use super::policies::PolicyCatalog;
@@ -348,16 +348,7 @@ fn claims(md: &mut String, c: &ReportContent<'_>) {
             );
         }
         let _ = writeln!(md);
-        for check in c.claims.checks.iter().filter(|k| &k.grid == grid) {
-            let _ = writeln!(
-                md,
-                "- **Claim {}** — {} **{}** on grid `{grid}`: {}",
-                check.number,
-                check.statement,
-                check.verdict.text(),
-                check.explanation
-            );
-        }
+        claim_bullets(md, c.claims.checks.iter().filter(|k| &k.grid == grid));
         let _ = writeln!(md);
     }
 }
@@ -385,22 +376,29 @@ fn lateral(md: &mut String, c: &ReportContent<'_>) {
             );
         }
         let _ = writeln!(md);
-        for check in c
-            .claims
-            .checks
-            .iter()
-            .filter(|k| &k.grid == grid && k.number >= 3)
-        {
-            let _ = writeln!(
-                md,
-                "- **Claim {}** — {} **{}** on grid `{grid}`: {}",
-                check.number,
-                check.statement,
-                check.verdict.text(),
-                check.explanation
-            );
-        }
+        claim_bullets(
+            md,
+            c.claims
+                .checks
+                .iter()
+                .filter(|k| &k.grid == grid && k.number >= 3),
+        );
         let _ = writeln!(md);
+    }
+}
+
+/// One bullet per claim check: number, statement, verdict, explanation.
+fn claim_bullets<'a>(md: &mut String, checks: impl Iterator<Item = &'a ClaimCheck>) {
+    for check in checks {
+        let _ = writeln!(
+            md,
+            "- **Claim {}** — {} **{}** on grid `{}`: {}",
+            check.number,
+            check.statement,
+            check.verdict.text(),
+            check.grid,
+            check.explanation
+        );
     }
 }
 
