@@ -1,20 +1,9 @@
-//! Embeds a fingerprint of every source file under `src/` so a stage's cache key changes
-//! exactly when the code of the modules it depends on changes (see src/engine/fingerprint.rs).
-//! FNV-1a 128 is enough here: the fingerprint detects edits, it is not a security boundary.
+//! Embeds the crate's sources, `Cargo.lock` and the compiler version, from which every stage's
+//! code inputs are derived at run time (src/engine/code_inputs.rs): the files its code reaches,
+//! the dependency versions they link, the toolchain.
 
 use std::fs;
 use std::path::{Path, PathBuf};
-
-fn fnv1a128(bytes: &[u8]) -> u128 {
-    const OFFSET: u128 = 0x6c62272e07bb014262b821756295c58d;
-    const PRIME: u128 = 0x0000000001000000000000000000013B;
-    let mut h = OFFSET;
-    for b in bytes {
-        h ^= u128::from(*b);
-        h = h.wrapping_mul(PRIME);
-    }
-    h
-}
 
 fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
     let Ok(entries) = fs::read_dir(dir) else {
@@ -29,7 +18,7 @@ fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
         }
         if p.is_dir() {
             walk(&p, out);
-        } else {
+        } else if name.ends_with(".rs") {
             out.push(p);
         }
     }
@@ -38,30 +27,53 @@ fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
 fn main() {
     println!("cargo:rerun-if-changed=src");
     println!("cargo:rerun-if-changed=build.rs");
-    let src = Path::new("src");
+    println!("cargo:rerun-if-changed=Cargo.lock");
+    let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap_or_else(|_| ".".into()));
+    let src = root.join("src");
     let mut files = Vec::new();
-    walk(src, &mut files);
+    walk(&src, &mut files);
     files.sort();
     let mut code = String::from(
-        "/// Every file under src/ (path relative to src/, `/`-separated) and its content fingerprint.\n\
-         pub const SOURCE_FILES: &[(&str, &str)] = &[\n",
+        "/// Every `.rs` file under src/ (path relative to src/, `/`-separated) and its text.\n\
+         pub const SOURCES: &[(&str, &str)] = &[\n",
     );
     for f in files {
-        let Ok(bytes) = fs::read(&f) else { continue };
-        let rel = f.strip_prefix(src).unwrap_or(&f);
+        let rel = f.strip_prefix(&src).unwrap_or(&f);
         let rel: Vec<String> = rel
             .components()
             .map(|c| c.as_os_str().to_string_lossy().into_owned())
             .collect();
         code.push_str(&format!(
-            "    ({:?}, \"{:032x}\"),\n",
+            "    ({:?}, include_str!({:?})),\n",
             rel.join("/"),
-            fnv1a128(&bytes)
+            f.display().to_string()
         ));
     }
     code.push_str("];\n");
+    let lock = root.join("Cargo.lock");
+    if lock.exists() {
+        code.push_str(&format!(
+            "/// The workspace's Cargo.lock.\npub const CARGO_LOCK: &str = include_str!({:?});\n",
+            lock.display().to_string()
+        ));
+    } else {
+        code.push_str(
+            "/// No Cargo.lock was present at build time.\npub const CARGO_LOCK: &str = \"\";\n",
+        );
+    }
+    let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
+    let version = std::process::Command::new(rustc)
+        .arg("-vV")
+        .output()
+        .ok()
+        .and_then(|o| String::from_utf8(o.stdout).ok())
+        .and_then(|s| s.lines().next().map(str::to_string))
+        .unwrap_or_else(|| "rustc (unknown)".into());
+    code.push_str(&format!(
+        "/// `rustc -vV`, first line.\npub const RUSTC_VERSION: &str = {version:?};\n"
+    ));
     let out = PathBuf::from(std::env::var("OUT_DIR").unwrap_or_else(|_| ".".into()))
-        .join("source_fingerprints.rs");
+        .join("embedded_sources.rs");
     if let Err(e) = fs::write(&out, code) {
         panic!("cannot write {}: {e}", out.display());
     }

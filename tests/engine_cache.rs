@@ -364,28 +364,30 @@ fn plan_names_code_changes_of_modules() {
     let exp = env.load("exp.toml", &[]);
     let node = exp.graph.get("collect").unwrap();
     let mut prev = node.preimage.clone();
-    prev.code.insert("sim".into(), "0".repeat(32));
+    prev.code.insert("sim/world.rs".into(), "0".repeat(32));
     prev.version = 0;
     let reasons = explain(&prev, &node.preimage, &exp.resolved.provenance, &[]);
     assert_eq!(
         reasons,
-        ["stage version changed (0 -> 1)", "code of src/sim changed"]
+        [
+            "stage version changed (0 -> 1)",
+            "code of src/sim/world.rs changed"
+        ]
     );
-    // Plot does not depend on src/sim, so its key ignores it.
-    assert!(!exp
-        .graph
-        .get("plot")
-        .unwrap()
-        .preimage
-        .code
-        .contains_key("sim"));
-    assert!(exp
-        .graph
-        .get("eval/con/seed0/g")
-        .unwrap()
-        .preimage
-        .code
-        .contains_key("sim"));
+    // A module entry keys on every file of the module and what it reaches; plot never reaches
+    // the simulator, so its key ignores it.
+    let sim_files = |id: &str| {
+        exp.graph
+            .get(id)
+            .unwrap()
+            .preimage
+            .code
+            .keys()
+            .filter(|f| f.starts_with("sim/"))
+            .count()
+    };
+    assert_eq!(sim_files("plot"), 0);
+    assert!(sim_files("eval/con/seed0/g") > 3);
 }
 
 #[test]

@@ -674,10 +674,12 @@ fn garbage_and_malformed_inputs_are_errors_naming_the_file() {
 fn the_stage_declares_its_name_modules_and_params() {
     let stage = Plot::new(&config());
     assert_eq!(stage.name(), "plot");
-    assert_eq!(
-        stage.modules(),
-        vec!["stages/plot.rs", "stages/report", "plot"]
-    );
+    // Its code inputs are derived from its own file: they reach the report and the figures.
+    let code = gaitlab::engine::code_inputs::CodeInputs::embedded()
+        .stage_code(&stage.modules())
+        .unwrap();
+    assert!(code.files.contains_key("stages/report/claims.rs"));
+    assert!(code.files.contains_key("plot/heatmap.rs"));
     let p = stage.params();
     assert_eq!(p["experiment"]["name"], "synthetic");
     assert_eq!(p["rollout"]["vx"], serde_json::json!([-0.1, 0.5]));

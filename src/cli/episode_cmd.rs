@@ -43,16 +43,16 @@ pub struct EpisodeArgs {
     #[arg(long)]
     pub gait: Option<String>,
     /// Commanded forward velocity, m/s.
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, value_parser = finite)]
     pub vx: f64,
     /// Commanded lateral velocity, m/s.
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, value_parser = finite)]
     pub vy: f64,
     /// Commanded yaw rate, rad/s.
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, value_parser = finite)]
     pub yaw_rate: f64,
     /// Episode length, s.
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = 10.0, value_parser = finite)]
     pub seconds: f64,
     /// Gait switches `t:gait,t:gait` (e.g. `4.0:jump,7.5:trot`).
     #[arg(long)]
@@ -61,7 +61,7 @@ pub struct EpisodeArgs {
     #[arg(long = "push")]
     pub pushes: Vec<String>,
     /// Start this far above the nominal base height, m (a drop test).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, value_parser = finite)]
     pub drop: f64,
     /// Write a stick-figure animation (side and top view) here.
     #[arg(long)]
@@ -69,6 +69,15 @@ pub struct EpisodeArgs {
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
+}
+
+/// A number flag: a command of `nan` or `inf` would run an episode the expert cannot track.
+fn finite(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() => Ok(x),
+        Ok(x) => Err(format!("expected a finite number, got {x}")),
+        Err(_) => Err(format!("expected a number, got `{text}`")),
+    }
 }
 
 /// Resolves `go2` to `robots/go2` when it is not itself a folder.

@@ -147,6 +147,17 @@ impl Validate for Config {
                 format!("a second grid named `{}`", grid.name),
             );
             grid.validate(&mut gc);
+            // The policies' gait one-hot is over the rollout's gaits: any other name has no
+            // column, and the expert reference would run a gait no policy was trained on.
+            for (j, g) in grid.gaits.iter().enumerate() {
+                let known: Vec<&str> = self.rollout.gaits.keys().map(String::as_str).collect();
+                gc.at("gaits").check(
+                    self.rollout.gaits.contains_key(g),
+                    &j.to_string(),
+                    format!("a gait of [rollout] gaits ({})", known.join(", ")),
+                    format!("{g:?}"),
+                );
+            }
         }
         self.plot.validate(&mut c.at("plot"));
     }

@@ -1,10 +1,10 @@
 //! The resolved DAG of stage instances, in topological order, with every key computed up front
 //! (so `plan` can tell the truth before anything runs).
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::HashMap;
 
+use super::code_inputs::CodeInputs;
 use super::error::EngineError;
-use super::fingerprint::module_fingerprint;
 use super::key::{canonicalize, KeyPreimage, UpstreamKey};
 use super::stage::StageInstance;
 
@@ -41,6 +41,15 @@ impl Graph {
     /// Checks ids are unique, upstreams exist and there is no cycle; orders the instances
     /// topologically (stable: factory order among ready instances) and computes their keys.
     pub fn new(instances: Vec<StageInstance>) -> Result<Self, EngineError> {
+        Self::with_code(instances, CodeInputs::embedded())
+    }
+
+    /// As [`Graph::new`], with the stages' code inputs derived from `code` instead of the
+    /// sources this binary was built from.
+    pub fn with_code(
+        instances: Vec<StageInstance>,
+        code: &CodeInputs,
+    ) -> Result<Self, EngineError> {
         let mut pos: HashMap<String, usize> = HashMap::new();
         for (i, inst) in instances.iter().enumerate() {
             if inst.id.is_empty() || inst.id.contains(char::is_whitespace) {
@@ -117,19 +126,19 @@ impl Graph {
                 .iter()
                 .filter_map(|u| index.get(u).copied())
                 .collect();
-            let mut code = BTreeMap::new();
-            for m in instance.stage.modules() {
-                let fp = module_fingerprint(&m).ok_or_else(|| EngineError::UnknownModule {
+            let stage_code = code.stage_code(&instance.stage.modules()).map_err(|m| {
+                EngineError::UnknownModule {
                     instance: instance.id.clone(),
-                    module: m.clone(),
-                })?;
-                code.insert(m, fp);
-            }
+                    module: m,
+                }
+            })?;
             let preimage = KeyPreimage {
                 stage: instance.stage.name().to_string(),
                 version: instance.stage.version(),
                 params: canonicalize(&instance.stage.params()),
-                code,
+                code: stage_code.files,
+                dependencies: stage_code.dependencies,
+                toolchain: stage_code.toolchain,
                 upstream: upstream
                     .iter()
                     .map(|&u| UpstreamKey {

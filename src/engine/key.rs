@@ -14,8 +14,14 @@ pub struct KeyPreimage {
     pub version: u32,
     /// The params subset, canonicalised (object keys sorted).
     pub params: serde_json::Value,
-    /// Module -> code fingerprint.
+    /// Source file (relative to `src/`) -> fingerprint, for every file the stage's code reaches.
     pub code: BTreeMap<String, String>,
+    /// Crate -> Cargo.lock version, for every crate that code links (transitively).
+    #[serde(default)]
+    pub dependencies: BTreeMap<String, String>,
+    /// The compiler that built the code.
+    #[serde(default)]
+    pub toolchain: String,
     /// Upstream stage names and keys, in the instance's upstream order.
     pub upstream: Vec<UpstreamKey>,
     /// Seed.
@@ -98,6 +104,8 @@ mod tests {
             version: 1,
             params,
             code: BTreeMap::new(),
+            dependencies: BTreeMap::new(),
+            toolchain: String::new(),
             upstream: vec![],
             seed: Some(0),
         }

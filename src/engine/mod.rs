@@ -15,10 +15,11 @@
 //! writes only into its scratch folder; the manifest is written last and the folder renamed into
 //! place, which is the commit point; only a committed entry is a hit.
 
+pub mod cargo_lock;
+pub mod code_inputs;
 pub mod diff;
 pub mod error;
 pub mod executor;
-pub mod fingerprint;
 pub mod gc;
 pub mod graph;
 pub mod index;
@@ -26,7 +27,9 @@ pub mod key;
 pub mod lock;
 pub mod pipeline;
 pub mod plan;
+pub mod provenance;
 pub mod show;
+pub mod source_graph;
 pub mod stage;
 pub mod store;
 pub mod tree;

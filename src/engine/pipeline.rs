@@ -12,6 +12,7 @@
 
 use crate::config::Resolved;
 
+use super::code_inputs::CodeInputs;
 use super::error::EngineError;
 use super::graph::Graph;
 use super::stage::{StageError, StageInstance};
@@ -53,6 +54,11 @@ impl Pipeline {
 
     /// Runs every factory in order and builds the graph.
     pub fn build(&self, resolved: &Resolved) -> Result<Graph, EngineError> {
+        self.build_with(resolved, CodeInputs::embedded())
+    }
+
+    /// As [`Pipeline::build`], keying code on `code` (e.g. sources with an edit applied).
+    pub fn build_with(&self, resolved: &Resolved, code: &CodeInputs) -> Result<Graph, EngineError> {
         if self.factories.is_empty() {
             return Err(EngineError::NoStages);
         }
@@ -64,6 +70,6 @@ impl Pipeline {
             })?;
             made.extend(new);
         }
-        Graph::new(made)
+        Graph::with_code(made, code)
     }
 }

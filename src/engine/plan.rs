@@ -140,6 +140,27 @@ pub fn explain(
             _ => {}
         }
     }
+    let crates: std::collections::BTreeSet<&String> = prev
+        .dependencies
+        .keys()
+        .chain(cur.dependencies.keys())
+        .collect();
+    for c in crates {
+        match (prev.dependencies.get(c), cur.dependencies.get(c)) {
+            (Some(a), Some(b)) if a != b => out.push(format!("dependency {c} {a} -> {b}")),
+            (None, Some(b)) => out.push(format!("now links dependency {c} {b}")),
+            (Some(a), None) => out.push(format!("no longer links dependency {c} {a}")),
+            _ => {}
+        }
+    }
+    if prev.toolchain != cur.toolchain {
+        let was = if prev.toolchain.is_empty() {
+            "(not recorded)"
+        } else {
+            prev.toolchain.as_str()
+        };
+        out.push(format!("toolchain {was} -> {}", cur.toolchain));
+    }
     if prev.seed != cur.seed {
         out.push(format!("seed changed ({:?} -> {:?})", prev.seed, cur.seed));
     }

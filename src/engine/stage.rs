@@ -12,8 +12,9 @@ pub type StageError = Box<dyn std::error::Error + Send + Sync>;
 
 /// One step of the pipeline (collect, train, eval, plot, ...), holding its typed params.
 ///
-/// The engine keys a stage instance by `name`, `version`, `params`, the fingerprints of
-/// `modules`, its upstream keys and its seed; `run` must be a function of exactly those.
+/// The engine keys a stage instance by `name`, `version`, `params`, the code `modules` reach
+/// (every source file, the dependency versions those files link, the compiler), its upstream
+/// keys and its seed; `run` must be a function of exactly those.
 pub trait Stage: Send + Sync {
     /// Stage kind, e.g. `"train"`; names the cache folder `results/cache/<name>/`.
     fn name(&self) -> &str;
@@ -23,7 +24,9 @@ pub trait Stage: Send + Sync {
     /// (e.g. `{"network": {...}, "train": {...}}`, see `Resolved::subset`) so that `plan`
     /// can name the changed key and the file:line it came from.
     fn params(&self) -> serde_json::Value;
-    /// Source modules under `src/` the outputs depend on (`"sim"`, `"stages/collect.rs"`).
+    /// Where the stage's code starts: usually its own file (`vec![file!().to_string()]`); a
+    /// module name (`"sim"`) stands for that module's whole subtree. The engine derives every
+    /// file these reach (`engine::source_graph`), so nothing here is a hand-kept list.
     fn modules(&self) -> Vec<String>;
     /// Computes the outputs into `out` (an empty scratch folder) and returns a summary.
     fn run(&self, ctx: &StageContext<'_>, out: &Path) -> Result<Summary, StageError>;

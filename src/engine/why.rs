@@ -49,6 +49,13 @@ pub fn why(
                         Some(p) => format!("  ({})", provenance.get(p)),
                         None => String::new(),
                     };
+                    let label = if let Some(f) = c.path.strip_prefix("code.") {
+                        format!("code of src/{f}")
+                    } else if let Some(d) = c.path.strip_prefix("dependencies.") {
+                        format!("dependency {d}")
+                    } else {
+                        c.path.clone()
+                    };
                     let label = match c.path.strip_prefix("upstream.") {
                         Some(rest) => {
                             let j: Option<usize> =
@@ -58,7 +65,7 @@ pub fn why(
                                 .map(|&u| graph.nodes()[u].id().to_string());
                             format!("{} [{}]", c.path, id.unwrap_or_default())
                         }
-                        None => c.path.clone(),
+                        None => label,
                     };
                     out.push_str(&format!(
                         "  {label}: {} -> {}{from}\n",

@@ -9,6 +9,9 @@ use serde::{Deserialize, Serialize};
 use crate::config::schema::{CommandAxes, EvalGrid, Pushes};
 use crate::sim::{random_pushes, Push};
 
+use super::command_polar::round_to_grid as round;
+pub use super::command_polar::{cartesian_of, polar_of};
+
 /// One evaluation episode of a grid.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeSpec {
@@ -66,24 +69,6 @@ pub fn grid_commands(grid: &EvalGrid) -> Vec<Command> {
     }
 }
 
-/// (speed, direction in degrees in [0, 360)) of a commanded velocity; direction 0 at rest.
-pub fn polar_of(vx: f64, vy: f64) -> (f64, f64) {
-    let speed = vx.hypot(vy);
-    if speed == 0.0 {
-        return (0.0, 0.0);
-    }
-    let d = round(vy.atan2(vx).to_degrees().rem_euclid(360.0));
-    // rem_euclid of a tiny negative angle rounds up to 360.
-    (round(speed), if d >= 360.0 { 0.0 } else { d })
-}
-
-/// (vx, vy) = speed (cos θ, sin θ), rounded like grid values, with `-0` made `0` so that the
-/// cardinal directions command exactly (±s, 0) and (0, ±s).
-pub fn cartesian_of(speed: f64, direction_deg: f64) -> (f64, f64) {
-    let (sin, cos) = direction_deg.to_radians().sin_cos();
-    (round(speed * cos) + 0.0, round(speed * sin) + 0.0)
-}
-
 /// Every episode of `grid`, in a fixed order. `base_link` receives the pushes.
 pub fn expand_grid(grid: &EvalGrid, base_link: &str) -> Vec<EpisodeSpec> {
     let mut out = Vec::new();
@@ -125,11 +110,6 @@ pub fn expand_grid(grid: &EvalGrid, base_link: &str) -> Vec<EpisodeSpec> {
         }
     }
     out
-}
-
-/// Grid values come from repeated additions; snap them to 1e-9 so cells compare equal.
-fn round(x: f64) -> f64 {
-    (x * 1e9).round() / 1e9
 }
 
 /// `n` switches at sorted uniform times in [1 s, T − 1 s], each to a gait other than the one

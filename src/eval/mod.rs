@@ -1,5 +1,6 @@
 //! Evaluation: grids of commanded episodes, trained policies in closed loop, the paper's metrics.
 
+pub mod command_polar;
 pub mod goal_planner;
 pub mod grid;
 pub mod metrics;

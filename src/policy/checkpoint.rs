@@ -146,10 +146,12 @@ impl PolicyCheckpoint {
                     .map_err(|e| corrupt(&weights_path, format!("{name}: {e}")))
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let info = Some(HashMap::from([
-            ("format".to_string(), FORMAT.to_string()),
-            ("version".to_string(), VERSION.to_string()),
-        ]));
+        // One entry: safetensors writes its metadata map in hash order, so two entries give
+        // different bytes for the same weights from run to run.
+        let info = Some(HashMap::from([(
+            "format".to_string(),
+            format!("{FORMAT}/{VERSION}"),
+        )]));
         let bytes = safetensors::tensor::serialize(views, &info)
             .map_err(|e| corrupt(&weights_path, e.to_string()))?;
         write_atomic(&weights_path, &bytes)?;

@@ -220,6 +220,12 @@ impl RobotDescription {
         Self::load_impl(dir, None)
     }
 
+    /// Every file [`RobotDescription::load`] reads (robot.toml and the URDF it names): what a
+    /// stage that loads the robot keys on, so the list cannot drift from the loader.
+    pub fn input_files(&self) -> Vec<PathBuf> {
+        vec![self.dir.join("robot.toml"), self.urdf_path.clone()]
+    }
+
     /// Loads like [`RobotDescription::load`] but with the given base kind (e.g. a fixed-base Bolt
     /// for joint tracking tests); q0 then holds only the joints.
     pub fn load_with_base(dir: &Path, base: BaseKind) -> Result<Self, RobotError> {

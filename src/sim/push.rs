@@ -40,7 +40,9 @@ impl Push {
         let num = |s: &str, what: &str| -> Result<f64, String> {
             s.trim()
                 .parse::<f64>()
-                .map_err(|_| format!("push `{text}`: {what} `{s}` is not a number"))
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| format!("push `{text}`: {what} `{s}` is not a finite number"))
         };
         let f: Vec<&str> = parts[2].split(',').collect();
         if f.len() != 3 {

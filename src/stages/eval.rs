@@ -21,8 +21,9 @@ use crate::sim::{
     run_episode, Actuation, Controller, EpisodeOptions, SimOptions, Simulator, TerminationLimits,
 };
 
-use super::collect::{dataset_gaits, dataset_schema, robot_dir};
+use super::collect::{dataset_gaits, dataset_schema};
 use super::policy_io::goal_blocks;
+use super::robot_inputs::{load_robot, robot_dir};
 use super::table::{Table, Values};
 use super::train::POLICY_DIR;
 
@@ -63,13 +64,10 @@ impl EvalStage {
         params["rollout"] =
             json!({ "vx": cfg.rollout.vx, "vy": cfg.rollout.vy, "gaits": cfg.rollout.gaits });
         let dir = robot_dir(resolved);
-        let mut files = serde_json::Map::new();
-        // The robot description (gains, limits, termination) is read from outside src/.
-        let f = dir.join("robot.toml");
-        let digest =
-            crate::engine::key::file_digest(&f).map_err(|e| format!("{}: {e}", f.display()))?;
-        files.insert(f.display().to_string(), json!(digest));
-        params["robot_files"] = serde_json::Value::Object(files);
+        // Every file the robot loader reads (URDF included) is part of the key: v̄_expert and
+        // every policy episode depend on them as much as the data does.
+        let (_, robot_files) = load_robot(resolved)?;
+        params["robot_files"] = robot_files;
         if let Driver::Policy { name, action, .. } = &driver {
             params["policy"] = json!(name);
             params["network"] = json!({ "action": action });
@@ -196,23 +194,8 @@ impl Stage for EvalStage {
     }
 
     fn modules(&self) -> Vec<String> {
-        [
-            "robot",
-            "sim",
-            "gait",
-            "expert",
-            "goal",
-            "dataset",
-            "policy",
-            "eval",
-            "stages/eval.rs",
-            "stages/collect",
-            "stages/policy_io.rs",
-            "stages/table.rs",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect()
+        // The engine derives every file this one reaches (engine::source_graph).
+        vec![file!().to_string()]
     }
 
     fn run(&self, ctx: &StageContext<'_>, out: &Path) -> Result<Summary, StageError> {

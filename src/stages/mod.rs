@@ -6,6 +6,7 @@ pub mod eval;
 pub mod plot;
 pub mod policy_io;
 pub mod report;
+pub mod robot_inputs;
 mod seeds;
 pub mod table;
 pub mod train;

@@ -59,11 +59,8 @@ impl Stage for Plot {
     }
 
     fn modules(&self) -> Vec<String> {
-        vec![
-            "stages/plot.rs".to_string(),
-            "stages/report".to_string(),
-            "plot".to_string(),
-        ]
+        // The engine derives every file this one reaches (engine::source_graph).
+        vec![file!().to_string()]
     }
 
     fn run(&self, ctx: &StageContext<'_>, out: &Path) -> Result<Summary, StageError> {

@@ -72,17 +72,8 @@ impl Stage for TrainStage {
     }
 
     fn modules(&self) -> Vec<String> {
-        [
-            "policy",
-            "goal",
-            "dataset",
-            "stages/train.rs",
-            "stages/policy_io.rs",
-            "stages/table.rs",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect()
+        // The engine derives every file this one reaches (engine::source_graph).
+        vec![file!().to_string()]
     }
 
     fn run(&self, ctx: &StageContext<'_>, out: &Path) -> Result<Summary, StageError> {

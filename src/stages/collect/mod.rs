@@ -22,6 +22,7 @@ use crate::dataset::{foot_labels, DatasetSchema, DatasetWriter, PdGains, SchemaS
 use crate::engine::stage::{Stage, StageContext, StageError, StageInstance, Summary};
 use crate::goal::GoalBlock;
 use crate::robot::RobotDescription;
+use crate::stages::robot_inputs::{load_robot, robot_dir};
 
 use rollout::{run_rollout, RolloutContext};
 
@@ -47,16 +48,6 @@ pub struct CollectStage {
     extra_blocks: Vec<GoalBlock>,
 }
 
-/// The robot folder an experiment names.
-pub fn robot_dir(resolved: &Resolved) -> PathBuf {
-    let r = &resolved.config.robot;
-    PathBuf::from(
-        r.dir
-            .clone()
-            .unwrap_or_else(|| format!("robots/{}", r.name)),
-    )
-}
-
 /// Gaits of the dataset: the rollout's gait names in sorted order (the one-hot layout).
 pub fn dataset_gaits(rollout: &RolloutSection) -> Vec<String> {
     rollout.gaits.keys().cloned().collect()
@@ -68,13 +59,8 @@ impl CollectStage {
         let robot_dir = robot_dir(resolved);
         let mut params = resolved.subset(&["robot", "expert", "rollout"]);
         // Robot files live outside src/: their content is part of the key.
-        let mut files = serde_json::Map::new();
-        for f in robot_files(&robot_dir)? {
-            let digest = crate::engine::key::file_digest(&f)
-                .map_err(|e| format!("cannot read {}: {e}", f.display()))?;
-            files.insert(f.display().to_string(), json!(digest));
-        }
-        params["robot_files"] = serde_json::Value::Object(files);
+        let (_, robot_files) = load_robot(resolved)?;
+        params["robot_files"] = robot_files;
         params["stored_contact_horizon"] = json!(STORED_CONTACT_HORIZON);
         let cfg = &resolved.config;
         let declared: Vec<GoalBlock> = cfg
@@ -97,24 +83,6 @@ impl CollectStage {
             extra_blocks,
         })
     }
-}
-
-fn robot_files(dir: &Path) -> Result<Vec<PathBuf>, StageError> {
-    let mut out = Vec::new();
-    let entries =
-        std::fs::read_dir(dir).map_err(|e| format!("robot folder {}: {e}", dir.display()))?;
-    for e in entries {
-        let p = e
-            .map_err(|e| format!("robot folder {}: {e}", dir.display()))?
-            .path();
-        if p.extension()
-            .is_some_and(|x| x == "urdf" || x == "toml" || x == "srdf")
-        {
-            out.push(p);
-        }
-    }
-    out.sort();
-    Ok(out)
 }
 
 /// Goal blocks a dataset stores only when the experiment's `[goals]` declares them, in
@@ -174,19 +142,8 @@ impl Stage for CollectStage {
     }
 
     fn modules(&self) -> Vec<String> {
-        [
-            "robot",
-            "sim",
-            "gait",
-            "expert",
-            "goal",
-            "dataset",
-            "stages/collect",
-            "stages/seeds.rs",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect()
+        // The engine derives every file this one reaches (engine::source_graph).
+        vec![file!().to_string()]
     }
 
     fn run(&self, ctx: &StageContext<'_>, out: &Path) -> Result<Summary, StageError> {

@@ -112,7 +112,7 @@ pub fn read_episode_table(path: &Path) -> Result<Vec<Episode>, ReportError> {
     } else {
         vx.iter()
             .zip(&vy)
-            .map(|(x, y)| crate::eval::grid::polar_of(*x, *y))
+            .map(|(x, y)| crate::eval::command_polar::polar_of(*x, *y))
             .unzip()
     };
     let bad = |row: usize, column: &str, message: String| ReportError::BadValue {

@@ -1,0 +1,47 @@
+//! The robot a stage simulates, as a key input: one digest of every file the robot loader
+//! reads, shared by every stage that loads the robot (collect, the expert and policy evals).
+
+use std::path::PathBuf;
+
+use serde_json::json;
+
+use crate::config::Resolved;
+use crate::engine::key::file_digest;
+use crate::engine::stage::StageError;
+use crate::robot::RobotDescription;
+
+/// The robot folder an experiment names (`[robot] dir`, else `robots/<name>`).
+pub fn robot_dir(resolved: &Resolved) -> PathBuf {
+    let r = &resolved.config.robot;
+    PathBuf::from(
+        r.dir
+            .clone()
+            .unwrap_or_else(|| format!("robots/{}", r.name)),
+    )
+}
+
+/// Loads the experiment's robot (so a bad robot fails before anything runs, naming the config
+/// line that chose it) and returns it with `{file: blake3}` of every file the loader read.
+pub fn load_robot(
+    resolved: &Resolved,
+) -> Result<(RobotDescription, serde_json::Value), StageError> {
+    let dir = robot_dir(resolved);
+    let key = if resolved.config.robot.dir.is_some() {
+        "robot.dir"
+    } else {
+        "robot.name"
+    };
+    let desc = RobotDescription::load(&dir).map_err(|e| {
+        format!(
+            "{key} (set at {}) names robot folder {}: {e}",
+            resolved.provenance.get(key),
+            dir.display()
+        )
+    })?;
+    let mut files = serde_json::Map::new();
+    for f in desc.input_files() {
+        let digest = file_digest(&f).map_err(|e| format!("cannot read {}: {e}", f.display()))?;
+        files.insert(f.display().to_string(), json!(digest));
+    }
+    Ok((desc, serde_json::Value::Object(files)))
+}

@@ -1,0 +1,222 @@
+//! Cache keys cover what the stages really read: every robot file the loader reads, every
+//! source file the stage's code reaches, the dependency versions it links and the compiler.
+//! Each test edits one input (a copy of it) and checks which keys move.
+
+use std::collections::BTreeMap;
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use gaitlab::cli::pipeline::pipeline;
+use gaitlab::engine::code_inputs::CodeInputs;
+use gaitlab::engine::graph::Graph;
+use gaitlab::engine::plan::explain;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The crate's sources as the build embeds them: path relative to src/ -> text.
+fn sources() -> BTreeMap<String, String> {
+    fn walk(dir: &Path, base: &Path, out: &mut BTreeMap<String, String>) {
+        for e in fs::read_dir(dir).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(&p, base, out);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                let rel = p.strip_prefix(base).unwrap();
+                let rel: Vec<String> = rel
+                    .components()
+                    .map(|c| c.as_os_str().to_string_lossy().into_owned())
+                    .collect();
+                out.insert(rel.join("/"), fs::read_to_string(&p).unwrap());
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    walk(&root().join("src"), &root().join("src"), &mut out);
+    out
+}
+
+fn lock() -> String {
+    fs::read_to_string(root().join("Cargo.lock")).unwrap()
+}
+
+const RUSTC: &str = "rustc 1.95.0 (test)";
+
+fn graph(sets: &[String], code: &CodeInputs) -> Graph {
+    let resolved = gaitlab::config::load(&root().join("experiments/smoke.toml"), sets).unwrap();
+    pipeline().build_with(&resolved, code).unwrap()
+}
+
+/// Ids of the nodes whose key differs between two graphs of the same experiment.
+fn changed(a: &Graph, b: &Graph) -> Vec<String> {
+    a.nodes()
+        .iter()
+        .filter(|n| b.get(n.id()).map(|m| &m.key) != Some(&n.key))
+        .map(|n| n.id().to_string())
+        .collect()
+}
+
+fn ids(g: &Graph, stage: &str) -> Vec<String> {
+    g.nodes()
+        .iter()
+        .filter(|n| n.stage() == stage)
+        .map(|n| n.id().to_string())
+        .collect()
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    fs::create_dir_all(to).unwrap();
+    for e in fs::read_dir(from).unwrap().flatten() {
+        fs::copy(e.path(), to.join(e.file_name())).unwrap();
+    }
+}
+
+#[test]
+fn editing_the_urdf_rekeys_every_stage_that_simulates_the_robot() {
+    let tmp = tempfile::tempdir().unwrap();
+    let robot = tmp.path().join("go2");
+    copy_dir(&root().join("robots/go2"), &robot);
+    let sets = vec![format!("robot.dir=\"{}\"", robot.display())];
+    let code = CodeInputs::from_sources(&sources(), &lock(), RUSTC);
+    let before = graph(&sets, &code);
+
+    let urdf = robot.join("go2.urdf");
+    let text = fs::read_to_string(&urdf).unwrap();
+    fs::write(&urdf, format!("{text}\n<!-- edited -->\n")).unwrap();
+    let after = graph(&sets, &code);
+    let moved = changed(&before, &after);
+    // Every node: collect and both kinds of eval read the robot; train and plot are downstream.
+    let all: Vec<String> = before.nodes().iter().map(|n| n.id().to_string()).collect();
+    assert_eq!(moved, all);
+    assert!(moved.iter().any(|id| id.ends_with("/expert")), "{moved:?}");
+
+    // A file the loader never reads is not an input.
+    fs::write(robot.join("README.md"), "notes").unwrap();
+    assert!(changed(&after, &graph(&sets, &code)).is_empty());
+}
+
+#[test]
+fn a_source_edit_rekeys_exactly_the_stages_whose_code_reaches_it() {
+    let src = sources();
+    let base = CodeInputs::from_sources(&src, &lock(), RUSTC);
+    let g0 = graph(&[], &base);
+
+    // eval expands its grids with config/schema.rs (EvalGrid, Sweep::values).
+    let mut edited = src.clone();
+    let schema = edited.get_mut("config/schema.rs").unwrap();
+    *schema = schema.replacen("impl ", "// edited\nimpl ", 1);
+    let g1 = graph(&[], &CodeInputs::from_sources(&edited, &lock(), RUSTC));
+    let moved = changed(&g0, &g1);
+    for id in ids(&g0, "eval") {
+        assert!(
+            moved.contains(&id),
+            "{id} not rekeyed by config/schema.rs: {moved:?}"
+        );
+    }
+
+    // Figures are drawn only by plot: an edit under src/plot/ rekeys plot and nothing else.
+    let mut edited = src.clone();
+    let heatmap = edited.get_mut("plot/heatmap.rs").unwrap();
+    heatmap.push_str("\n// edited\n");
+    let g2 = graph(&[], &CodeInputs::from_sources(&edited, &lock(), RUSTC));
+    let moved = changed(&g0, &g2);
+    let g = base.graph();
+    let chains: Vec<String> = ["stages/collect/mod.rs", "stages/train.rs", "stages/eval.rs"]
+        .iter()
+        .filter_map(|f| g.path_between(f, "plot/heatmap.rs"))
+        .map(|c| c.join(" -> "))
+        .collect();
+    assert_eq!(moved, ["plot"], "reached through: {chains:#?}");
+
+    // The reason names the file.
+    let node = g2.get("plot").unwrap();
+    let reasons = explain(
+        &g0.get("plot").unwrap().preimage,
+        &node.preimage,
+        &gaitlab::config::load(&root().join("experiments/smoke.toml"), &[])
+            .unwrap()
+            .provenance,
+        &[],
+    );
+    assert!(
+        reasons.contains(&"code of src/plot/heatmap.rs changed".to_string()),
+        "{reasons:?}"
+    );
+
+    // The simulator is reached by collect and eval, whatever their files import first.
+    let collect = &g0.get("collect").unwrap().preimage.code;
+    assert!(
+        collect.contains_key("sim/world.rs") && collect.contains_key("expert/biped/as_expert.rs")
+    );
+    assert!(
+        !collect.keys().any(|f| f.starts_with("plot/")),
+        "{collect:?}"
+    );
+}
+
+#[test]
+fn a_dependency_version_change_rekeys_the_stages_that_link_it() {
+    let src = sources();
+    let lock0 = lock();
+    let start = lock0.find("name = \"rapier3d\"\nversion = \"").unwrap();
+    let vstart = start + "name = \"rapier3d\"\nversion = \"".len();
+    let vend = vstart + lock0[vstart..].find('"').unwrap();
+    let old = lock0[vstart..vend].to_string();
+    let lock1 = format!("{}9.9.9{}", &lock0[..vstart], &lock0[vend..]);
+    let g0 = graph(&[], &CodeInputs::from_sources(&src, &lock0, RUSTC));
+    let g1 = graph(&[], &CodeInputs::from_sources(&src, &lock1, RUSTC));
+    let moved = changed(&g0, &g1);
+    assert!(moved.contains(&"collect".to_string()), "{moved:?}");
+    for id in ids(&g0, "eval") {
+        assert!(moved.contains(&id), "{moved:?}");
+    }
+    let reasons = explain(
+        &g0.get("collect").unwrap().preimage,
+        &g1.get("collect").unwrap().preimage,
+        &gaitlab::config::load(&root().join("experiments/smoke.toml"), &[])
+            .unwrap()
+            .provenance,
+        &[],
+    );
+    assert!(
+        reasons.contains(&format!("dependency rapier3d {old} -> 9.9.9")),
+        "{reasons:?}"
+    );
+    // The plot stage never links the physics engine.
+    let base = CodeInputs::from_sources(&src, &lock0, RUSTC);
+    let chain = base.graph().path_between("stages/plot.rs", "sim/world.rs");
+    assert!(
+        !g0.get("plot")
+            .unwrap()
+            .preimage
+            .dependencies
+            .contains_key("rapier3d"),
+        "plot reaches the simulator through {chain:?}"
+    );
+
+    // A new compiler rekeys everything and says so.
+    let g2 = graph(
+        &[],
+        &CodeInputs::from_sources(&src, &lock0, "rustc 9.0.0 (test)"),
+    );
+    assert_eq!(changed(&g0, &g2).len(), g0.nodes().len());
+}
+
+#[test]
+fn the_binary_keys_on_the_sources_it_was_built_from() {
+    // What the embedded inputs say equals what reading src/ says, so the tests above describe
+    // the keys a real run computes.
+    let from_disk = CodeInputs::from_sources(&sources(), &lock(), RUSTC);
+    let embedded = CodeInputs::embedded();
+    for entry in [
+        "src/stages/eval.rs",
+        "src/stages/collect/mod.rs",
+        "src/stages/plot.rs",
+    ] {
+        let a = from_disk.stage_code(&[entry.to_string()]).unwrap();
+        let b = embedded.stage_code(&[entry.to_string()]).unwrap();
+        assert_eq!(a.files, b.files, "{entry}");
+        assert_eq!(a.dependencies, b.dependencies, "{entry}");
+    }
+}

@@ -1,0 +1,78 @@
+//! Bad input that names something the engine resolves later (a gait, a robot folder) or a
+//! non-finite number on the command line is refused before anything runs, naming where it
+//! came from.
+
+use std::path::PathBuf;
+
+use gaitlab::cli::{execute, pipeline::pipeline};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn cli(args: &[&str]) -> Result<String, String> {
+    let mut out = Vec::new();
+    let mut full = vec!["gaitlab"];
+    full.extend(args);
+    execute(full, &pipeline(), &mut out)
+        .map(|_| String::from_utf8_lossy(&out).into_owned())
+        .map_err(|e| e.to_string())
+}
+
+#[test]
+fn non_finite_episode_numbers_are_refused_naming_the_flag() {
+    for (flag, value) in [("--vx", "nan"), ("--vy", "inf"), ("--yaw-rate", "-inf")] {
+        let err = cli(&[
+            "episode",
+            "--robot",
+            "go2",
+            flag,
+            value,
+            "--seconds",
+            "0.01",
+        ])
+        .expect_err("a non-finite command must be refused");
+        assert!(
+            err.contains(flag) && err.contains("finite"),
+            "{flag}: {err}"
+        );
+    }
+    let err = cli(&[
+        "episode",
+        "--robot",
+        "go2",
+        "--seconds",
+        "0.01",
+        "--push",
+        "base:0.5:nan,0,0:0.1",
+    ])
+    .expect_err("a non-finite push must be refused");
+    assert!(err.contains("fx") && err.contains("finite"), "{err}");
+}
+
+#[test]
+fn an_unknown_robot_or_eval_gait_fails_at_plan_naming_the_key() {
+    let smoke = root().join("experiments/smoke.toml");
+    let smoke = smoke.to_str().unwrap();
+    let err = cli(&["plan", smoke, "--set", "robot.name=\"spot\""]).expect_err("no robot spot");
+    assert!(
+        err.contains("robot.name") && err.contains("robots/spot") && err.contains("--set"),
+        "{err}"
+    );
+    // A copy of smoke.toml whose grid names a gait the rollouts never collect.
+    let tmp = tempfile::tempdir().unwrap();
+    for f in ["smoke.toml", "quadruped_base.toml"] {
+        let text = std::fs::read_to_string(root().join("experiments").join(f)).unwrap();
+        std::fs::write(
+            tmp.path().join(f),
+            text.replace("gaits = [\"trot\"]", "gaits = [\"gallop\"]"),
+        )
+        .unwrap();
+    }
+    let bad = tmp.path().join("smoke.toml");
+    let err = cli(&["plan", bad.to_str().unwrap()]).expect_err("no gait gallop");
+    assert!(
+        err.contains("gallop") && err.contains("trot") && err.contains("smoke.toml:"),
+        "{err}"
+    );
+}
