@@ -392,27 +392,85 @@ impl Default for ActionNoise {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Pushes {
-    /// Probability of a push per second of simulated time, in [0, 1] (default 0).
+    /// Probability of a push per second of simulated time, or per rollout with
+    /// `per = "rollout"`, in [0, 1] (default 0).
     #[serde(default)]
     pub probability: f64,
-    /// Push force magnitude in N (default 0).
+    /// What `probability` counts (default: seconds).
     #[serde(default)]
-    pub force_n: f64,
-    /// Push duration in s (default 0.1).
+    pub per: PushPer,
+    /// Push force magnitude in N: a number, or a uniform range `[lo, hi]` (default 0).
+    #[serde(default)]
+    pub force_n: Spread,
+    /// Push duration in s: a number, or a uniform range `[lo, hi]` (default 0.1).
     #[serde(default = "default_push_duration")]
-    pub duration_s: f64,
+    pub duration_s: Spread,
+    /// Direction of the force (default: horizontal).
+    #[serde(default)]
+    pub direction: PushDirectionKind,
 }
 
-fn default_push_duration() -> f64 {
-    0.1
+/// What a push probability counts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PushPer {
+    /// Each second of simulated time, one push at most.
+    #[default]
+    Second,
+    /// Each rollout (or episode), one push at most, at a uniform time.
+    Rollout,
+}
+
+/// Direction of random pushes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum PushDirectionKind {
+    /// Uniform in the horizontal plane.
+    #[default]
+    #[serde(rename = "horizontal")]
+    Horizontal,
+    /// Uniform on the sphere.
+    #[serde(rename = "3d")]
+    ThreeD,
+}
+
+/// A number, or a uniform range `[lo, hi]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Spread {
+    /// Always this value.
+    Fixed(f64),
+    /// Uniform on `[lo, hi]`.
+    Uniform([f64; 2]),
+}
+
+impl Spread {
+    /// `[lo, hi]` (a fixed value is the degenerate range).
+    pub fn range(&self) -> [f64; 2] {
+        match *self {
+            Spread::Fixed(x) => [x, x],
+            Spread::Uniform(r) => r,
+        }
+    }
+}
+
+impl Default for Spread {
+    fn default() -> Self {
+        Spread::Fixed(0.0)
+    }
+}
+
+fn default_push_duration() -> Spread {
+    Spread::Fixed(0.1)
 }
 
 impl Default for Pushes {
     fn default() -> Self {
         Self {
             probability: 0.0,
-            force_n: 0.0,
+            per: PushPer::default(),
+            force_n: Spread::default(),
             duration_s: default_push_duration(),
+            direction: PushDirectionKind::default(),
         }
     }
 }

@@ -293,8 +293,21 @@ impl Validate for ActionNoise {
 impl Validate for Pushes {
     fn validate(&self, c: &mut Checker<'_>) {
         c.probability("probability", self.probability);
-        c.non_negative("force_n", self.force_n);
-        c.positive("duration_s", self.duration_s);
+        let ordered = |r: [f64; 2]| r[0].is_finite() && r[1].is_finite() && r[0] <= r[1];
+        let [f_lo, f_hi] = self.force_n.range();
+        c.check(
+            ordered([f_lo, f_hi]) && f_lo >= 0.0,
+            "force_n",
+            "a number >= 0 or a range [lo, hi] with 0 <= lo <= hi",
+            format!("{:?}", self.force_n.range()),
+        );
+        let [d_lo, d_hi] = self.duration_s.range();
+        c.check(
+            ordered([d_lo, d_hi]) && d_lo >= 0.0 && d_hi > 0.0,
+            "duration_s",
+            "a number > 0 or a range [lo, hi] with 0 <= lo <= hi, hi > 0",
+            format!("{:?}", self.duration_s.range()),
+        );
     }
 }
 

@@ -6,8 +6,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::config::schema::{CommandAxes, EvalGrid, Pushes};
-use crate::sim::{random_pushes, Push};
+use crate::config::schema::{CommandAxes, EvalGrid, PushDirectionKind, PushPer, Pushes};
+use crate::sim::{random_pushes, Push, PushDirection, PushDistribution, PushRate};
 
 /// One evaluation episode of a grid.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -160,7 +160,24 @@ pub fn switch_schedule(
     out
 }
 
-/// The grid's random pushes on `link` (see [`random_pushes`]).
+/// The push distribution a `[rollout.pushes]` or `[eval.pushes]` table declares.
+pub fn push_distribution(p: &Pushes) -> PushDistribution {
+    PushDistribution {
+        rate: match p.per {
+            PushPer::Second => PushRate::PerSecond(p.probability),
+            PushPer::Rollout => PushRate::PerEpisode(p.probability),
+        },
+        force_n: p.force_n.range(),
+        duration_s: p.duration_s.range(),
+        direction: match p.direction {
+            PushDirectionKind::Horizontal => PushDirection::Horizontal,
+            PushDirectionKind::ThreeD => PushDirection::Spherical,
+        },
+    }
+}
+
+/// Random pushes on `link` between `t0` and `t_end` as `p` declares them (see
+/// [`random_pushes`]).
 pub fn push_schedule(
     p: &Pushes,
     link: &str,
@@ -168,7 +185,7 @@ pub fn push_schedule(
     t_end: f64,
     rng: &mut ChaCha8Rng,
 ) -> Vec<Push> {
-    random_pushes(link, p.probability, p.force_n, p.duration_s, t0, t_end, rng)
+    random_pushes(link, &push_distribution(p), t0, t_end, rng)
 }
 
 #[cfg(test)]
@@ -328,5 +345,26 @@ mod tests {
                 current = g.clone();
             }
         }
+    }
+
+    #[test]
+    fn push_tables_accept_scalars_as_before_and_ranges_as_upstream() {
+        let old: Pushes =
+            toml::from_str("probability = 0.05\nforce_n = 2.0\nduration_s = 0.125").unwrap();
+        let d = push_distribution(&old);
+        assert_eq!(d.rate, PushRate::PerSecond(0.05));
+        assert_eq!((d.force_n, d.duration_s), ([2.0, 2.0], [0.125, 0.125]));
+        assert_eq!(d.direction, PushDirection::Horizontal);
+        let upstream: Pushes = toml::from_str(
+            "probability = 0.5\nper = \"rollout\"\nforce_n = [0.0, 10.0]\n\
+             duration_s = [0.0, 0.25]\ndirection = \"3d\"",
+        )
+        .unwrap();
+        let d = push_distribution(&upstream);
+        assert_eq!(d.rate, PushRate::PerEpisode(0.5));
+        assert_eq!((d.force_n, d.duration_s), ([0.0, 10.0], [0.0, 0.25]));
+        assert_eq!(d.direction, PushDirection::Spherical);
+        assert!(toml::from_str::<Pushes>("direction = \"sideways\"").is_err());
+        assert!(toml::from_str::<Pushes>("force_n = [1.0]").is_err());
     }
 }

@@ -1,6 +1,7 @@
 //! What data collection needs from any expert, quadruped or biped: a controller that takes a
 //! velocity command and gait switches and publishes the contact plan the goal blocks read.
 
+use super::ExpertSnapshot;
 use crate::goal::FootSwitch;
 use crate::sim::{Controller, RobotState};
 
@@ -17,4 +18,14 @@ pub trait Expert: Controller {
     fn gait_phase(&self, t: f64) -> (&str, f64);
     /// Solver statistics for reports.
     fn stats(&self) -> serde_json::Value;
+    /// The internal state a restart from the state the last tick led to hands over.
+    fn snapshot(&self) -> ExpertSnapshot;
+    /// Takes over `snapshot` (from an expert built with the same settings); the next `reset`
+    /// then keeps it rather than starting afresh. Errors on a snapshot of another expert kind.
+    fn restore(&mut self, snapshot: &ExpertSnapshot) -> Result<(), String>;
+    /// The feet a perturbation at a restart must keep fixed (paper eqs. 2-3), one flag per
+    /// foot: by default those the simulator reports in contact.
+    fn restart_contacts(&self, state: &RobotState) -> Vec<bool> {
+        state.contact.clone()
+    }
 }

@@ -4,8 +4,10 @@ pub mod biped;
 mod build;
 mod interface;
 pub mod quadruped;
+mod snapshot;
 
 pub use build::{
     biped_expert, build_expert, build_planner, quadruped_config, quadruped_gait_for, BuildError,
 };
 pub use interface::Expert;
+pub use snapshot::ExpertSnapshot;

@@ -21,7 +21,7 @@ pub use episode::{
     run_episode, state_vectors, Controller, EpisodeOptions, EpisodeOutcome, TraceSample,
 };
 pub use options::SimOptions;
-pub use push::{random_pushes, Push};
+pub use push::{random_pushes, Push, PushDirection, PushDistribution, PushRate};
 pub use simulator::Simulator;
 pub use stand::{standing_feedforward, PdHoldController, PdTrajectoryController};
 pub use state::RobotState;

@@ -2,7 +2,7 @@
 
 use serde_json::json;
 
-use crate::expert::Expert;
+use crate::expert::{Expert, ExpertSnapshot};
 use crate::goal::FootSwitch;
 use crate::sim::RobotState;
 
@@ -38,5 +38,28 @@ impl Expert for BipedDcmExpert {
             "stepper_p99_us": p99,
             "steps": self.steps_taken(),
         })
+    }
+
+    fn snapshot(&self) -> ExpertSnapshot {
+        ExpertSnapshot::Biped(Box::new(BipedDcmExpert::snapshot(self)))
+    }
+
+    fn restore(&mut self, snapshot: &ExpertSnapshot) -> Result<(), String> {
+        match snapshot {
+            ExpertSnapshot::Biped(s) => {
+                BipedDcmExpert::restore(self, s);
+                Ok(())
+            }
+            other => Err(format!(
+                "the biped expert cannot restart from a {} snapshot",
+                other.kind()
+            )),
+        }
+    }
+
+    /// The stance foot, not the contact flags: the flags flicker at touchdown, and the stepper
+    /// treats the stance foot as fixed from the switch on.
+    fn restart_contacts(&self, _state: &RobotState) -> Vec<bool> {
+        self.active_contacts().to_vec()
     }
 }

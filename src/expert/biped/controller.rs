@@ -19,7 +19,7 @@ use super::dcm_stepper::{nominal_offset, DcmStepper, StepSolution, StepperInput,
 use super::error::BipedError;
 use super::gait::{BipedGait, GaitParams};
 use super::impedance::ImpedanceGains;
-use super::swing::SwingTrajectory;
+use super::step_state::{StepState, Swing};
 use crate::goal::FootSwitch;
 use crate::robot::{
     center_of_mass_velocity, com_from_placements, frame_jacobian_into, gravity_torques, FrameId,
@@ -107,13 +107,6 @@ impl Default for BipedExpertOptions {
     }
 }
 
-/// Per-foot swing bookkeeping.
-#[derive(Debug, Clone, Copy)]
-struct Swing {
-    trajectory: SwingTrajectory,
-    start_t: f64,
-}
-
 /// A contact flag counts for this long after it was last seen, s.
 const CONTACT_MEMORY: f64 = 0.004;
 /// A flight lasts at most this much longer than planned before the stance switches anyway, s.
@@ -132,58 +125,25 @@ pub struct BipedDcmExpert {
     torque_limits: Vec<f64>,
     stepper: DcmStepper,
     centroidal: CentroidalController,
+    /// The phase machine: all that a restart hands over.
+    st: StepState,
+    /// Set by `restore`: the next `reset` keeps the handed-over state.
+    resume: bool,
     schedule: Vec<GaitCommand>,
-    next_segment: usize,
-    gait: BipedGait,
-    pending_gait: Option<BipedGait>,
-    command: [f64; 2],
-    stance: usize,
-    step_start: f64,
-    stance_foot: Vector3<f64>,
-    plan: Option<StepSolution>,
-    flight_start: Option<f64>,
-    swings: [Swing; 2],
     jacobian: DMatrix<f64>,
     gravity: Vec<f64>,
-    switches: Vec<Vec<FootSwitch>>,
-    phase: f64,
-    steps_taken: usize,
-    last_t: f64,
-    com: Vector3<f64>,
-    step_start_com: Vector3<f64>,
-    velocity_bias: [f64; 2],
-    ramped: [f64; 2],
-    /// Last time each foot reported contact (contact flags flicker for a tick or two).
-    last_contact: [f64; 2],
-    /// Reference heading, rad: the stepper's frame and the trunk's yaw target (the measured yaw
-    /// drifts with the swing-leg reaction; steering by it would turn the walk).
-    heading: f64,
-    /// Commanded yaw rate, rad/s.
-    yaw_rate: f64,
-    /// The command (without bias) in the stepper's frame at the last tick.
-    step_command: [f64; 2],
-    /// COM height at the last take-off, m.
-    takeoff_com_z: f64,
-    /// Expected landing time of the current flight, s.
-    landing_estimate: f64,
-    /// Gait requests (time, gait) not yet due, in time order.
-    requests: Vec<(f64, BipedGait)>,
-    /// The published plan in world terms: per foot, (in contact after, target, absolute time).
-    published: Vec<Vec<(bool, Vector3<f64>, f64)>>,
     /// Stepper solve times, µs.
     solve_us: Vec<f64>,
     /// Stepper solves that failed (the previous plan was kept).
     solve_failures: usize,
-    /// Whether the current stance foot has touched down since the stance began.
-    stance_landed: bool,
 }
 
 impl std::fmt::Debug for BipedDcmExpert {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("BipedDcmExpert")
-            .field("gait", &self.gait)
-            .field("command", &self.command)
-            .field("stance", &self.stance)
+            .field("gait", &self.st.gait)
+            .field("command", &self.st.command)
+            .field("stance", &self.st.stance)
             .finish_non_exhaustive()
     }
 }
@@ -247,10 +207,6 @@ impl BipedDcmExpert {
             .collect();
         let nv = model.nv();
         let data = model.new_data();
-        let swing = Swing {
-            trajectory: SwingTrajectory::start(Vector3::zeros(), 0.05),
-            start_t: 0.0,
-        };
         Ok(Self {
             options,
             feet: [desc.foot_frames[0], desc.foot_frames[1]],
@@ -258,39 +214,14 @@ impl BipedDcmExpert {
             foot_radius: desc.foot_radius,
             torque_limits,
             stepper,
+            st: StepState::new(first),
+            resume: false,
             centroidal,
             schedule,
-            next_segment: 1,
-            gait: first.gait,
-            pending_gait: None,
-            command: [first.vx, first.vy],
-            stance: 0,
-            step_start: 0.0,
-            stance_foot: Vector3::zeros(),
-            plan: None,
-            flight_start: None,
-            swings: [swing, swing],
             jacobian: DMatrix::zeros(6, nv),
             gravity: vec![0.0; nv],
-            switches: vec![Vec::new(), Vec::new()],
-            phase: 0.0,
-            steps_taken: 0,
-            last_t: 0.0,
-            com: Vector3::zeros(),
-            step_start_com: Vector3::zeros(),
-            velocity_bias: [0.0; 2],
-            ramped: [0.0; 2],
-            last_contact: [f64::NEG_INFINITY; 2],
-            heading: 0.0,
-            yaw_rate: 0.0,
-            step_command: [0.0; 2],
-            takeoff_com_z: 0.0,
-            landing_estimate: 0.0,
-            requests: Vec::new(),
-            published: vec![Vec::new(), Vec::new()],
             solve_us: Vec::new(),
             solve_failures: 0,
-            stance_landed: false,
             data,
             model,
         })
@@ -298,27 +229,45 @@ impl BipedDcmExpert {
 }
 
 impl BipedDcmExpert {
+    /// A copy of the phase machine as of the last tick: what a restart from the state that
+    /// tick led to hands over.
+    pub fn snapshot(&self) -> StepState {
+        self.st.clone()
+    }
+
+    /// Continues from a [`snapshot`](Self::snapshot) of an expert with the same options and
+    /// schedule: the next `reset` keeps it, so the episode resumes mid-step.
+    pub fn restore(&mut self, state: &StepState) {
+        self.st = state.clone();
+        self.resume = true;
+    }
+
+    /// The feet holding the robot as of the last tick: the landed stance foot, none in flight.
+    pub fn active_contacts(&self) -> [bool; 2] {
+        self.st.active_contacts()
+    }
+
     /// The active gait.
     pub fn gait(&self) -> BipedGait {
-        self.gait
+        self.st.gait
     }
 
     /// Sets the commanded velocity (vx, vy in the reference heading frame, m/s) and yaw rate
     /// (rad/s); the stepper follows it at `command_acceleration`.
     pub fn set_command(&mut self, vx: f64, vy: f64, yaw_rate: f64) {
-        self.command = [vx, vy];
-        self.yaw_rate = yaw_rate;
+        self.st.command = [vx, vy];
+        self.st.yaw_rate = yaw_rate;
     }
 
     /// Requests `gait` from time `t` on; it takes over at the first touchdown after `t`.
     pub fn request_gait(&mut self, t: f64, gait: BipedGait) {
-        self.requests.push((t, gait));
-        self.requests.sort_by(|a, b| a.0.total_cmp(&b.0));
+        self.st.requests.push((t, gait));
+        self.st.requests.sort_by(|a, b| a.0.total_cmp(&b.0));
     }
 
     /// The gait that runs after the pending switch, if one is pending.
     pub fn pending_gait(&self) -> Option<BipedGait> {
-        self.pending_gait
+        self.st.pending_gait
     }
 
     /// The published plan as seen from `state`: the next `k` switches of each foot, targets
@@ -330,7 +279,7 @@ impl BipedDcmExpert {
         let rot = state.base_orientation();
         for (foot, dst) in out.iter_mut().enumerate() {
             dst.clear();
-            let plan = &self.published[foot];
+            let plan = &self.st.published[foot];
             for j in 0..k {
                 let Some(&(contact, target, at)) = plan.get(j).or(plan.last()) else {
                     dst.push(FootSwitch::default());
@@ -367,102 +316,102 @@ impl BipedDcmExpert {
 
     /// The commanded velocity (vx, vy), heading frame.
     pub fn command(&self) -> [f64; 2] {
-        self.command
+        self.st.command
     }
 
     /// Index of the stance foot (0 = left, 1 = right in description order).
     pub fn stance(&self) -> usize {
-        self.stance
+        self.st.stance
     }
 
     /// Whether the robot is in a planned flight phase.
     pub fn in_flight(&self) -> bool {
-        self.flight_start.is_some()
+        self.st.flight_start.is_some()
     }
 
     /// The last stepper solution.
     pub fn plan(&self) -> Option<&StepSolution> {
-        self.plan.as_ref()
+        self.st.plan.as_ref()
     }
 
     /// Steps completed so far.
     pub fn steps_taken(&self) -> usize {
-        self.steps_taken
+        self.st.steps_taken
     }
 
     /// The published plan: `switches()[foot][k]`, the k-th next contact switch of each foot
     /// (touchdown targets in the base frame), `options.horizon` per foot.
     pub fn switches(&self) -> &[Vec<FootSwitch>] {
-        &self.switches
+        &self.st.switches
     }
 
     /// Phase of the current gait cycle (two steps) in [0, 1).
     pub fn phase(&self) -> f64 {
-        self.phase
+        self.st.phase
     }
 
     fn params(&self) -> GaitParams {
-        match self.gait {
+        match self.st.gait {
             BipedGait::Walk => self.options.walk,
             BipedGait::Run => self.options.run,
         }
     }
 
     fn apply_schedule(&mut self, t: f64) {
-        while let Some(&(tr, g)) = self.requests.first() {
+        while let Some(&(tr, g)) = self.st.requests.first() {
             if tr > t + 1e-9 {
                 break;
             }
-            self.requests.remove(0);
-            self.pending_gait = (g != self.gait).then_some(g);
+            self.st.requests.remove(0);
+            self.st.pending_gait = (g != self.st.gait).then_some(g);
         }
-        while self.next_segment < self.schedule.len() && self.schedule[self.next_segment].t <= t {
-            let seg = self.schedule[self.next_segment];
-            self.command = [seg.vx, seg.vy];
-            if seg.gait != self.gait {
-                self.pending_gait = Some(seg.gait);
+        while self.st.next_segment < self.schedule.len()
+            && self.schedule[self.st.next_segment].t <= t
+        {
+            let seg = self.schedule[self.st.next_segment];
+            self.st.command = [seg.vx, seg.vy];
+            if seg.gait != self.st.gait {
+                self.st.pending_gait = Some(seg.gait);
             }
-            self.next_segment += 1;
+            self.st.next_segment += 1;
         }
     }
 
     /// Ends the current step: the other foot becomes the stance foot at its measured position.
     fn switch_stance(&mut self, state: &RobotState, t: f64) {
-        let span = t - self.step_start;
-        let old = self.stance;
-        self.stance = 1 - old;
-        self.stance_foot = state.foot_pos[self.stance];
-        self.stance_landed = self.grounded(self.stance, t);
-        self.step_start = t;
-        if self.flight_start.take().is_none() {
+        let span = t - self.st.step_start;
+        let old = self.st.stance;
+        self.st.stance = 1 - old;
+        self.st.stance_foot = state.foot_pos[self.st.stance];
+        self.st.stance_landed = self.grounded(self.st.stance, t);
+        self.st.step_start = t;
+        if self.st.flight_start.take().is_none() {
             // Walking: the old stance foot lifts off now; when running it left at take-off.
-            self.swings[old] = Swing {
-                trajectory: SwingTrajectory::start(state.foot_pos[old], self.params().swing_apex),
-                start_t: t,
-            };
+            self.st.swings[old] = Swing::start(state.foot_pos[old], self.params().swing_apex, t);
         }
         if span > 0.05 {
-            let yaw = self.heading;
-            let avg =
-                nalgebra::Rotation2::new(-yaw) * ((self.com - self.step_start_com).xy() / span);
+            let yaw = self.st.heading;
+            let avg = nalgebra::Rotation2::new(-yaw)
+                * ((self.st.com - self.st.step_start_com).xy() / span);
             let lim = self.options.velocity_bias_limit;
             for i in 0..2 {
-                let e = self.ramped[i] - avg[i];
-                self.velocity_bias[i] =
-                    (self.velocity_bias[i] + self.options.velocity_integral * e).clamp(-lim, lim);
+                let e = self.st.ramped[i] - avg[i];
+                self.st.velocity_bias[i] = (self.st.velocity_bias[i]
+                    + self.options.velocity_integral * e)
+                    .clamp(-lim, lim);
             }
         }
-        self.step_start_com = self.com;
-        if let Some(g) = self.pending_gait.take() {
-            self.gait = g;
+        self.st.step_start_com = self.st.com;
+        if let Some(g) = self.st.pending_gait.take() {
+            self.st.gait = g;
         }
-        self.plan = None;
-        self.steps_taken += 1;
+        self.st.plan = None;
+        self.st.steps_taken += 1;
     }
 
     /// Whether `foot` touched the ground within the last few ticks.
     fn grounded(&self, foot: usize, t: f64) -> bool {
-        t - self.last_contact[foot] < CONTACT_MEMORY
+        t - self.st.last_contact[foot] < CONTACT_MEMORY
     }
 
     /// Where the swing foot `foot` is sent: the planned step, but never beyond the leg's reach
@@ -529,41 +478,41 @@ impl BipedDcmExpert {
             let b = rot.inverse() * (Vector3::new(w.x, w.y, z) - base);
             [b.x, b.y, b.z]
         };
-        for s in self.switches.iter_mut() {
+        for s in self.st.switches.iter_mut() {
             s.clear();
         }
-        for s in self.published.iter_mut() {
+        for s in self.st.published.iter_mut() {
             s.clear();
         }
-        let Some(plan) = self.plan else { return };
-        let first_target = self.swing_target(&plan, base, yaw, &p, 1 - self.stance);
-        let t_step = t - self.step_start;
-        let (mut liftoff, mut landing) = match self.flight_start {
-            Some(_) => (-1.0, self.landing_estimate - t),
+        let Some(plan) = self.st.plan else { return };
+        let first_target = self.swing_target(&plan, base, yaw, &p, 1 - self.st.stance);
+        let t_step = t - self.st.step_start;
+        let (mut liftoff, mut landing) = match self.st.flight_start {
+            Some(_) => (-1.0, self.st.landing_estimate - t),
             None => (plan.duration - t_step, plan.duration - t_step + plan.flight),
         };
-        let mut stance = self.stance;
+        let mut stance = self.st.stance;
         let mut target = first_target;
         let heading = nalgebra::Rotation2::new(yaw);
         let flight_nom = if p.has_flight() { p.flight } else { 0.0 };
         let z = self.foot_radius;
-        while self.switches.iter().any(|s| s.len() < horizon) {
-            if liftoff >= 0.0 && self.switches[stance].len() < horizon {
-                self.switches[stance].push(FootSwitch {
+        while self.st.switches.iter().any(|s| s.len() < horizon) {
+            if liftoff >= 0.0 && self.st.switches[stance].len() < horizon {
+                self.st.switches[stance].push(FootSwitch {
                     in_contact_after: false,
                     target_base: [0.0; 3],
                     time_to_switch: liftoff,
                 });
-                self.published[stance].push((false, Vector3::zeros(), t + liftoff));
+                self.st.published[stance].push((false, Vector3::zeros(), t + liftoff));
             }
             let other = 1 - stance;
-            if self.switches[other].len() < horizon {
-                self.switches[other].push(FootSwitch {
+            if self.st.switches[other].len() < horizon {
+                self.st.switches[other].push(FootSwitch {
                     in_contact_after: true,
                     target_base: to_base(target, z),
                     time_to_switch: landing.max(0.0),
                 });
-                self.published[other].push((
+                self.st.published[other].push((
                     true,
                     Vector3::new(target.x, target.y, z),
                     t + landing.max(0.0),
@@ -573,7 +522,7 @@ impl BipedDcmExpert {
             let (step, _) = nominal_offset(
                 &p,
                 other == 0,
-                self.step_command,
+                self.st.step_command,
                 p.tau_nominal(),
                 flight_nom,
             );
@@ -583,32 +532,33 @@ impl BipedDcmExpert {
             stance = other;
         }
         let period = plan.duration + plan.flight;
-        let within = match self.flight_start {
+        let within = match self.st.flight_start {
             Some(f0) => (plan.duration + (t - f0)) / period.max(1e-6),
             None => t_step / period.max(1e-6),
         };
-        self.phase = (0.5 * self.stance as f64 + 0.5 * within.clamp(0.0, 0.999)).rem_euclid(1.0);
+        self.st.phase =
+            (0.5 * self.st.stance as f64 + 0.5 * within.clamp(0.0, 0.999)).rem_euclid(1.0);
     }
 
     fn step(&mut self, state: &RobotState, tau: &mut [f64]) -> Result<(), BipedError> {
         let t = state.t;
-        let dt = (t - self.last_t).clamp(1e-4, 0.01);
-        self.last_t = t;
-        for (last, &c) in self.last_contact.iter_mut().zip(&state.contact) {
+        let dt = (t - self.st.last_t).clamp(1e-4, 0.01);
+        self.st.last_t = t;
+        for (last, &c) in self.st.last_contact.iter_mut().zip(&state.contact) {
             if c {
                 *last = t;
             }
         }
-        if !self.stance_landed && self.grounded(self.stance, t) {
+        if !self.st.stance_landed && self.grounded(self.st.stance, t) {
             // The step was planned from where the foot was at the switch; re-anchor the
             // stepper at the actual touchdown point.
-            self.stance_landed = true;
-            self.stance_foot = state.foot_pos[self.stance];
+            self.st.stance_landed = true;
+            self.st.stance_foot = state.foot_pos[self.st.stance];
         }
         self.apply_schedule(t);
         let dv = self.options.command_acceleration * dt;
         for i in 0..2 {
-            self.ramped[i] += (self.command[i] - self.ramped[i]).clamp(-dv, dv);
+            self.st.ramped[i] += (self.st.command[i] - self.st.ramped[i]).clamp(-dv, dv);
         }
         let q = &state.q;
         let v = &state.v;
@@ -616,39 +566,39 @@ impl BipedDcmExpert {
         self.gravity.copy_from_slice(g.as_slice());
         let com_vel = center_of_mass_velocity(&self.model, &mut self.data, q, v);
         let com = com_from_placements(&self.model, &self.data);
-        self.com = com;
+        self.st.com = com;
         let rot: UnitQuaternion<f64> = state.base_orientation();
-        self.heading += self.yaw_rate * dt;
+        self.st.heading += self.st.yaw_rate * dt;
         // Steps are planned in the trunk's heading frame, so that the nominal stance width
         // stays under the hips whatever the trunk yaw; the command keeps its direction in the
         // reference heading frame (the trunk may yaw, the walk does not turn).
-        let yaw = if self.options.walk_in_trunk_frame && self.gait == BipedGait::Walk {
+        let yaw = if self.options.walk_in_trunk_frame && self.st.gait == BipedGait::Walk {
             rot.euler_angles().2
         } else {
-            self.heading
+            self.st.heading
         };
-        let to_step_frame = nalgebra::Rotation2::new(self.heading - yaw);
+        let to_step_frame = nalgebra::Rotation2::new(self.st.heading - yaw);
         let cmd = to_step_frame
             * Vector2::new(
-                self.ramped[0] + self.velocity_bias[0],
-                self.ramped[1] + self.velocity_bias[1],
+                self.st.ramped[0] + self.st.velocity_bias[0],
+                self.st.ramped[1] + self.st.velocity_bias[1],
             );
-        let nominal_cmd = to_step_frame * Vector2::new(self.ramped[0], self.ramped[1]);
-        self.step_command = [nominal_cmd.x, nominal_cmd.y];
+        let nominal_cmd = to_step_frame * Vector2::new(self.st.ramped[0], self.st.ramped[1]);
+        self.st.step_command = [nominal_cmd.x, nominal_cmd.y];
         let base = state.base_position();
         let base_vel = state.base_linear_velocity_world();
         let omega_world = state.base_angular_velocity_world();
 
         let mut p = self.params();
-        let t_step = t - self.step_start;
-        if self.flight_start.is_none() {
+        let t_step = t - self.st.step_start;
+        if self.st.flight_start.is_none() {
             let input = StepperInput {
                 t: t_step,
                 dcm: com.xy() + com_vel.xy() / p.omega,
-                stance_foot: self.stance_foot.xy(),
+                stance_foot: self.st.stance_foot.xy(),
                 com_velocity: com_vel.xy(),
                 yaw,
-                stance_is_left: self.stance == 0,
+                stance_is_left: self.st.stance == 0,
                 command: [cmd.x, cmd.y],
                 gait: p,
             };
@@ -657,7 +607,7 @@ impl BipedDcmExpert {
             self.solve_us.push(started.elapsed().as_secs_f64() * 1e6);
             // A failed solve (rare: iteration limit on a far-off state) keeps the last plan of
             // this step rather than ending the episode.
-            let sol = match (solved, self.plan) {
+            let sol = match (solved, self.st.plan) {
                 (Ok(sol), _) => sol,
                 (Err(_), Some(prev)) => {
                     self.solve_failures += 1;
@@ -665,24 +615,21 @@ impl BipedDcmExpert {
                 }
                 (Err(e), None) => return Err(e),
             };
-            self.plan = Some(sol);
+            self.st.plan = Some(sol);
             if t_step + 0.5 * dt >= sol.duration {
                 if p.has_flight() && sol.flight > 0.02 {
-                    self.flight_start = Some(t);
-                    self.takeoff_com_z = com.z;
-                    self.landing_estimate = t + sol.flight;
-                    let old = self.stance;
-                    self.swings[old] = Swing {
-                        trajectory: SwingTrajectory::start(state.foot_pos[old], p.swing_apex),
-                        start_t: t,
-                    };
+                    self.st.flight_start = Some(t);
+                    self.st.takeoff_com_z = com.z;
+                    self.st.landing_estimate = t + sol.flight;
+                    let old = self.st.stance;
+                    self.st.swings[old] = Swing::start(state.foot_pos[old], p.swing_apex, t);
                 } else {
                     self.switch_stance(state, t);
                     return self.step(state, tau);
                 }
             }
-        } else if let (Some(f0), Some(plan)) = (self.flight_start, self.plan) {
-            let other = 1 - self.stance;
+        } else if let (Some(f0), Some(plan)) = (self.st.flight_start, self.st.plan) {
+            let other = 1 - self.st.stance;
             let elapsed = t - f0;
             // Land on contact, not on the clock: a take-off off its planned speed lands early
             // or late, and a stance started in the air pushes the leg against nothing.
@@ -694,11 +641,11 @@ impl BipedDcmExpert {
             }
         }
         p = self.params();
-        self.centroidal.gains = match self.gait {
+        self.centroidal.gains = match self.st.gait {
             BipedGait::Walk => self.options.centroidal,
             BipedGait::Run => self.options.centroidal_run,
         };
-        let plan = self.plan.ok_or_else(|| BipedError::Solve {
+        let plan = self.st.plan.ok_or_else(|| BipedError::Solve {
             t,
             status: "no plan".into(),
         })?;
@@ -707,40 +654,43 @@ impl BipedDcmExpert {
             *x = 0.0;
         }
         let ground = self.ground_height();
-        let upright = UnitQuaternion::from_euler_angles(0.0, 0.0, self.heading);
-        let swing_foot = 1 - self.stance;
-        let step_end = self.step_start + plan.duration;
-        if self.flight_start.is_some() {
+        let upright = UnitQuaternion::from_euler_angles(0.0, 0.0, self.st.heading);
+        let swing_foot = 1 - self.st.stance;
+        let step_end = self.st.step_start + plan.duration;
+        if self.st.flight_start.is_some() {
             // Ballistic COM: the foot lands when the COM is back at its take-off height. The
             // take-off speed rarely matches the plan exactly; the clock would mislead the
             // published switch time.
             let g = crate::robot::GRAVITY;
-            let dz = com.z - self.takeoff_com_z;
+            let dz = com.z - self.st.takeoff_com_z;
             let disc = com_vel.z * com_vel.z + 2.0 * g * dz;
             let left = if disc > 0.0 {
                 ((com_vel.z + disc.sqrt()) / g).max(0.0)
             } else {
                 0.0
             };
-            self.landing_estimate = t + left;
+            self.st.landing_estimate = t + left;
         }
         // The swing keeps the planned flight (landing on the estimate instead made running
         // collapse: grid 96 % -> 43 %); only the published switch time uses the estimate.
-        let landing_t = match self.flight_start {
+        let landing_t = match self.st.flight_start {
             Some(f0) => f0 + plan.flight,
             None => step_end + plan.flight,
         };
         for foot in 0..2 {
             frame_jacobian_into(&self.model, &self.data, self.feet[foot], &mut self.jacobian);
             let foot_pos = self.data.frame_position(self.feet[foot]);
-            let airborne_stance = foot == self.stance && self.flight_start.is_some();
+            let airborne_stance = foot == self.st.stance && self.st.flight_start.is_some();
             let unloaded_stance =
-                foot == self.stance && !airborne_stance && !self.grounded(foot, t);
+                foot == self.st.stance && !airborne_stance && !self.grounded(foot, t);
             if unloaded_stance {
                 // Stance foot off the ground (not yet landed, or bounced): a stance force would
                 // spin the light leg up; reach down to the stance point instead.
-                let target =
-                    Vector3::new(self.stance_foot.x, self.stance_foot.y, ground - REACH_DEPTH);
+                let target = Vector3::new(
+                    self.st.stance_foot.x,
+                    self.st.stance_foot.y,
+                    ground - REACH_DEPTH,
+                );
                 let rel = foot_pos - base;
                 let rel_vel = self.leg_velocity(foot, v);
                 let force = self
@@ -749,7 +699,7 @@ impl BipedDcmExpert {
                     .force(target - base - rel, -base_vel - rel_vel);
                 self.leg_torques(foot, force, tau);
                 self.add_free_leg_terms(foot, v, tau);
-            } else if foot == self.stance && !airborne_stance {
+            } else if foot == self.st.stance && !airborne_stance {
                 let (z_d, vz_d, az_d) = if p.has_flight() {
                     // Compress and extend so that take-off reaches the vertical speed of the
                     // planned flight: z = z0 − δ sin(πs), δπ/T = g t_f / 2.
@@ -796,7 +746,7 @@ impl BipedDcmExpert {
                     let end = landing_t + p.stance + p.flight;
                     (Vector3::new(hip.x, hip.y, ground), end)
                 };
-                let sw = &mut self.swings[foot];
+                let sw = &mut self.st.swings[foot];
                 let elapsed = t - sw.start_t;
                 sw.trajectory.apex = p.swing_apex;
                 sw.trajectory
@@ -823,32 +773,33 @@ impl BipedDcmExpert {
 
 impl Controller for BipedDcmExpert {
     fn reset(&mut self, state: &RobotState) {
-        self.stance = 0;
-        self.step_start = state.t;
-        self.last_t = state.t - 0.001;
-        self.stance_foot = state.foot_pos[0];
-        self.plan = None;
-        self.flight_start = None;
-        self.pending_gait = None;
-        self.next_segment = 1;
-        if let Some(first) = self.schedule.first() {
-            self.gait = first.gait;
-            self.command = [first.vx, first.vy];
+        if std::mem::take(&mut self.resume) {
+            // A restart (Algorithm 1): the handed-over phase machine already describes `state`.
+            return;
         }
-        self.steps_taken = 0;
-        self.last_contact = [f64::NEG_INFINITY; 2];
-        self.heading = state.base_rpy().z;
-        self.stance_landed = false;
-        self.velocity_bias = [0.0; 2];
-        self.ramped = [0.0; 2];
-        self.com = crate::robot::center_of_mass(&self.model, &mut self.data, &state.q);
-        self.step_start_com = self.com;
+        self.st.stance = 0;
+        self.st.step_start = state.t;
+        self.st.last_t = state.t - 0.001;
+        self.st.stance_foot = state.foot_pos[0];
+        self.st.plan = None;
+        self.st.flight_start = None;
+        self.st.pending_gait = None;
+        self.st.next_segment = 1;
+        if let Some(first) = self.schedule.first() {
+            self.st.gait = first.gait;
+            self.st.command = [first.vx, first.vy];
+        }
+        self.st.steps_taken = 0;
+        self.st.last_contact = [f64::NEG_INFINITY; 2];
+        self.st.heading = state.base_rpy().z;
+        self.st.stance_landed = false;
+        self.st.velocity_bias = [0.0; 2];
+        self.st.ramped = [0.0; 2];
+        self.st.com = crate::robot::center_of_mass(&self.model, &mut self.data, &state.q);
+        self.st.step_start_com = self.st.com;
         let apex = self.params().swing_apex;
         for f in 0..2 {
-            self.swings[f] = Swing {
-                trajectory: SwingTrajectory::start(state.foot_pos[f], apex),
-                start_t: state.t,
-            };
+            self.st.swings[f] = Swing::start(state.foot_pos[f], apex, state.t);
         }
     }
 

@@ -13,7 +13,7 @@
 //!   plan ([`BipedDcmExpert::switches`], [`BipedDcmExpert::switches_at`],
 //!   [`BipedDcmExpert::phase`]); also a [`crate::expert::Expert`] (`set_command`,
 //!   `request_gait` walk ↔ run at any time, taking over at the next touchdown, `goal_switches`,
-//!   `gait_phase`, `stats`).
+//!   `gait_phase`, `stats`, and `snapshot`/`restore` of its [`StepState`] for restarts).
 //! - [`run_grid`], [`GridRow`]: survival and velocity error over a command grid;
 //!   [`switch_sequences`] (Table II walk/run sequences) and [`polar_walk`] (36 directions).
 
@@ -25,6 +25,7 @@ mod error;
 mod gait;
 mod grid;
 mod impedance;
+mod step_state;
 mod swing;
 
 pub use centroidal::{CentroidalController, CentroidalGains, CentroidalTarget};
@@ -37,4 +38,5 @@ pub use grid::{
     GridRow, PolarRow, SequenceRow,
 };
 pub use impedance::ImpedanceGains;
+pub use step_state::StepState;
 pub use swing::SwingTrajectory;

@@ -2,7 +2,7 @@
 
 use serde_json::json;
 
-use crate::expert::Expert;
+use crate::expert::{Expert, ExpertSnapshot};
 use crate::goal::FootSwitch;
 use crate::sim::RobotState;
 
@@ -40,5 +40,19 @@ impl Expert for QuadrupedMpcExpert {
     fn stats(&self) -> serde_json::Value {
         let s = self.mpc_stats();
         json!({"mpc_solves": s.solves, "mpc_failures": s.failures, "mpc_median_ms": s.median_ms, "mpc_p99_ms": s.p99_ms, "mpc_max_ms": s.max_ms})
+    }
+
+    fn snapshot(&self) -> ExpertSnapshot {
+        ExpertSnapshot::CycleStart
+    }
+
+    fn restore(&mut self, snapshot: &ExpertSnapshot) -> Result<(), String> {
+        match snapshot {
+            ExpertSnapshot::CycleStart => Ok(()),
+            other => Err(format!(
+                "the quadruped expert restarts only at a gait-cycle start, not from a {}",
+                other.kind()
+            )),
+        }
     }
 }

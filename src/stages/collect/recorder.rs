@@ -4,14 +4,15 @@
 use std::sync::Arc;
 
 use crate::dataset::{DatasetSchema, DatasetWriter, RowValues, SampleState};
-use crate::expert::Expert;
+use crate::expert::{Expert, ExpertSnapshot};
 use crate::goal::{FootSwitch, GoalInputs};
 use crate::sim::{Controller, RobotState};
 
 use super::action_noise::TorqueNoise;
 use super::segments::{segment_at, Segment};
 
-/// A state worth restarting from: a gait-cycle start on the nominal rollout.
+/// A state worth restarting from on the nominal rollout: any tick for an expert that hands its
+/// internal state over, a gait-cycle start for one that is rebuilt fresh.
 #[derive(Debug, Clone)]
 pub struct Snapshot {
     /// Time, s.
@@ -20,8 +21,10 @@ pub struct Snapshot {
     pub q: nalgebra::DVector<f64>,
     /// Velocity.
     pub v: nalgebra::DVector<f64>,
-    /// Feet in contact.
+    /// Feet a perturbation keeps fixed (the expert's active contacts).
     pub contact: Vec<bool>,
+    /// The expert's internal state there.
+    pub expert: ExpertSnapshot,
 }
 
 /// Wraps an expert: applies segment commands and gait switches, records rows.
@@ -161,16 +164,22 @@ impl<'a> Recorder<'a> {
         };
         let (_, phase) = self.expert.gait_phase(state.t);
         // A gait cycle starts where the phase wraps; a fresh expert started there at phase 0
-        // plans the same contact sequence as the nominal one.
+        // plans the same contact sequence as the nominal one. An expert that hands its state
+        // over restarts anywhere.
         let wrapped = phase + 1e-9 < self.last_phase;
         self.last_phase = phase;
-        if wrapped && state.t - self.last_snapshot >= every - 1e-9 {
+        if state.t - self.last_snapshot < every - 1e-9 {
+            return;
+        }
+        let expert = self.expert.snapshot();
+        if wrapped || expert.restarts_anywhere() {
             self.last_snapshot = state.t;
             self.snapshots.push(Snapshot {
                 t: state.t,
                 q: state.q.clone(),
                 v: state.v.clone(),
-                contact: state.contact.clone(),
+                contact: self.expert.restart_contacts(state),
+                expert,
             });
         }
     }

@@ -10,7 +10,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::config::schema::{ExpertSection, RolloutSection};
 use crate::dataset::{DatasetSchema, DatasetWriter};
-use crate::expert::build_expert;
+use crate::expert::{build_expert, ExpertSnapshot};
 use crate::robot::{ContactPerturbation, GroupValues, PerturbationOptions, RobotDescription};
 use crate::sim::{run_episode, EpisodeOptions, Push, SimOptions, Simulator, TerminationLimits};
 
@@ -63,14 +63,18 @@ pub fn run_rollout(ctx: &RolloutContext, index: u32, seed: u64) -> Result<Rollou
     // Nominal rollout from the nominal pose.
     let q0 = ctx.desc.nominal_q();
     let v0 = nalgebra::DVector::zeros(ctx.desc.model.nv());
+    let start = Start {
+        t0: 0.0,
+        q: &q0,
+        v: &v0,
+        expert: None,
+    };
     let nominal = run_one(
         ctx,
         &segments,
         base_id,
         false,
-        0.0,
-        &q0,
-        &v0,
+        start,
         duration,
         Some(ctx.rollout.perturb_every_s),
         &mut rng,
@@ -116,9 +120,13 @@ pub fn run_rollout(ctx: &RolloutContext, index: u32, seed: u64) -> Result<Rollou
             };
             let id = base_id + j;
             j += 1;
-            match run_one(
-                ctx, &segments, id, true, snap.t, &p.q, &p.v, duration, None, &mut rng,
-            )? {
+            let start = Start {
+                t0: snap.t,
+                q: &p.q,
+                v: &p.v,
+                expert: Some(&snap.expert),
+            };
+            match run_one(ctx, &segments, id, true, start, duration, None, &mut rng)? {
                 Outcome::Kept(writer, _) => {
                     result.writer.merge(*writer).map_err(|e| e.to_string())?;
                     result.kept += 1;
@@ -128,6 +136,16 @@ pub fn run_rollout(ctx: &RolloutContext, index: u32, seed: u64) -> Result<Rollou
         }
     }
     Ok(result)
+}
+
+/// Where a rollout starts: time, state and the expert's handed-over internal state (none for
+/// the nominal rollout).
+#[derive(Clone, Copy)]
+struct Start<'a> {
+    t0: f64,
+    q: &'a nalgebra::DVector<f64>,
+    v: &'a nalgebra::DVector<f64>,
+    expert: Option<&'a ExpertSnapshot>,
 }
 
 enum Outcome {
@@ -141,16 +159,15 @@ fn run_one(
     segments: &[Segment],
     id: u32,
     perturbed: bool,
-    t0: f64,
-    q: &nalgebra::DVector<f64>,
-    v: &nalgebra::DVector<f64>,
+    start: Start<'_>,
     t_end: f64,
     snapshot_every: Option<f64>,
     rng: &mut ChaCha8Rng,
 ) -> Result<Outcome, String> {
     let desc = &ctx.desc;
+    let t0 = start.t0;
     let seg = &segments[segment_at(segments, t0)];
-    let expert = build_expert(
+    let mut expert = build_expert(
         desc,
         &ctx.expert,
         &seg.gait,
@@ -158,8 +175,11 @@ fn run_one(
         ctx.contact_horizon,
     )
     .map_err(|e| e.to_string())?;
+    if let Some(s) = start.expert {
+        expert.restore(s)?;
+    }
     let mut sim = Simulator::new(desc.clone(), SimOptions::default()).map_err(|e| e.to_string())?;
-    sim.set_state(q, v).map_err(|e| e.to_string())?;
+    sim.set_state(start.q, start.v).map_err(|e| e.to_string())?;
     sim.set_time(t0);
     sim.set_pushes(sample_pushes(&ctx.rollout, desc, t0, t_end, rng))
         .map_err(|e| e.to_string())?;
@@ -218,13 +238,5 @@ fn sample_pushes(
         .first()
         .map(|l| l.name.clone())
         .unwrap_or_default();
-    crate::sim::random_pushes(
-        &base,
-        p.probability,
-        p.force_n,
-        p.duration_s,
-        t0,
-        t_end,
-        rng,
-    )
+    crate::eval::grid::push_schedule(p, &base, t0, t_end, rng)
 }
