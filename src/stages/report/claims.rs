@@ -7,8 +7,10 @@
 //! The survival region of a policy on a grid is the share of its out-of-distribution cells
 //! (gait × vx × vy) in which at least half of the episodes (over seeds and repeats) survived
 //! T_max; it is what the T_surv rows of Fig. 6 show. Only learned policies are ranked (the
-//! expert is the reference). The episode survival rate with its 95 % interval is reported
-//! next to it, and whether the intervals of the two policies being compared overlap.
+//! expert is the reference). Every verdict compares 95 % intervals (bootstrap over training
+//! seeds, then episodes): claims 1–2 on the OOD episode survival rate, claims 3–4 on the mean
+//! lateral error; overlapping intervals are "tied", whatever the point values say. The
+//! survival region by cells is reported beside claims 1–2.
 
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -252,6 +254,7 @@ fn check_lateral(
         stats,
         |s| &s.policy,
         |s| s.lateral_error,
+        |s| s.lateral_interval,
         target,
         blocks,
         extreme,
@@ -268,16 +271,21 @@ fn check_lateral(
     let word = extreme.word();
     let describe = |s: &LateralStats| {
         format!(
-            "{} {:.3} m/s (‖v̄ − v_cmd‖ {:.3} m/s, survival {})",
+            "{} {:.3} m/s [{:.3}, {:.3}] (‖v̄ − v_cmd‖ {:.3} m/s, survival {})",
             s.label,
             s.lateral_error,
+            s.lateral_interval.0,
+            s.lateral_interval.1,
             s.velocity_error,
             pct(s.survival_rate)
         )
     };
     let head = match ranked.verdict {
         Verdict::Supported => format!("{} has the {word} mean lateral error", me.label),
-        Verdict::Tied => format!("{} ties for the {word} mean lateral error", me.label),
+        Verdict::Tied => format!(
+            "{} and {} are tied for the {word} mean lateral error (95 % intervals overlap)",
+            me.label, rival.label
+        ),
         _ => format!(
             "{} does not have the {word} mean lateral error ({} does)",
             me.label, rival.label
@@ -348,11 +356,13 @@ impl RankGap {
 
 /// Ranks `target` against the other policies on `metric`: the rival is the best other policy
 /// for [`Extreme::Largest`], the worst for [`Extreme::Smallest`], so "supported" means no other
-/// policy goes further; a non-finite metric is not testable.
+/// policy goes further. The verdict is "tied" when the two 95 % intervals overlap, so only a
+/// difference the data resolves counts; a non-finite metric is not testable.
 fn rank<'a, S>(
     stats: &'a [S],
     policy: impl Fn(&S) -> &str,
     metric: impl Fn(&S) -> f64,
+    interval: impl Fn(&S) -> (f64, f64),
     target: Option<&str>,
     blocks: &str,
     extreme: Extreme,
@@ -380,7 +390,8 @@ fn rank<'a, S>(
     let (m, r) = (metric(me), metric(rival));
     let verdict = if !(m.is_finite() && r.is_finite()) {
         Verdict::NotTestable
-    } else if (m - r).abs() < 1e-12 {
+    } else if (m - r).abs() < 1e-12 || overlap(interval(me), interval(rival)) {
+        // Overlapping 95 % intervals: the data cannot order the two.
         Verdict::Tied
     } else if extreme.beats(m, r) {
         Verdict::Supported
@@ -431,7 +442,15 @@ fn check_extreme(
         verdict,
         explanation,
     };
-    let ranked = match rank(stats, |s| &s.policy, |s| s.region, target, blocks, extreme) {
+    let ranked = match rank(
+        stats,
+        |s| &s.policy,
+        |s| s.survival_rate,
+        |s| s.survival_interval,
+        target,
+        blocks,
+        extreme,
+    ) {
         Ok(r) => r,
         Err(gap) => {
             return check(
@@ -445,35 +464,48 @@ fn check_extreme(
     };
     let (me, rival, verdict) = (ranked.me, ranked.rival, ranked.verdict);
     let word = extreme.word();
-    let rank_rate = 1 + stats
-        .iter()
-        .filter(|o| o.policy != me.policy && extreme.beats(o.survival_rate, me.survival_rate))
-        .count();
-    let clear = if overlap(me.survival_interval, rival.survival_interval) {
-        "overlap, so the episode-level difference is within the 95 % uncertainty"
-    } else {
-        "do not overlap"
-    };
-    let region_sentence = match verdict {
-        Verdict::Supported => format!("{} has the {word} OOD survival region", me.label),
-        Verdict::Tied => format!("{} ties for the {word} OOD survival region", me.label),
-        _ => format!(
-            "{} does not have the {word} OOD survival region ({} does)",
-            me.label, rival.label
-        ),
-    };
     let rate_word = match extreme {
         Extreme::Largest => "highest",
         Extreme::Smallest => "lowest",
     };
+    let head = match verdict {
+        Verdict::Supported => format!(
+            "{} has the {rate_word} OOD episode survival, with a 95 % interval clear of {}'s",
+            me.label, rival.label
+        ),
+        Verdict::Tied => format!(
+            "{} and {} are tied for the {rate_word} OOD episode survival (95 % intervals overlap)",
+            me.label, rival.label
+        ),
+        _ => format!(
+            "{} does not have the {rate_word} OOD episode survival ({} does, intervals apart)",
+            me.label, rival.label
+        ),
+    };
+    let by_cells = stats
+        .iter()
+        .filter(|o| o.policy != me.policy)
+        .all(|o| !extreme.beats(o.region, me.region));
+    let cells = if by_cells {
+        format!("by cells it has the {word} survival region")
+    } else {
+        format!("by cells it does not have the {word} survival region")
+    };
     check(
         verdict,
         format!(
-            "{region_sentence}: {}; closest: {}. By OOD episode survival rate it ranks {rank_rate} \
-             of {} ({rate_word} first); the 95 % intervals of the two {clear}.",
+            "{head}: {}; closest: {}. {} (among {} learned policies).",
             describe(me),
             describe(rival),
+            capitalise(&cells),
             stats.len()
         ),
     )
+}
+
+fn capitalise(s: &str) -> String {
+    let mut c = s.chars();
+    c.next()
+        .map(|f| f.to_uppercase().collect::<String>() + c.as_str())
+        .unwrap_or_default()
 }

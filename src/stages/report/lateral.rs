@@ -9,6 +9,7 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
+use super::bootstrap::mean_intervals;
 use super::episodes::Episode;
 use super::policies::{PolicyCatalog, EXPERT};
 
@@ -97,6 +98,8 @@ pub struct LateralStats {
     pub episodes: u32,
     /// Mean |v̄_y − v_y,cmd|, m/s.
     pub lateral_error: f64,
+    /// 95 % interval of `lateral_error` (bootstrap over seeds, then episodes).
+    pub lateral_interval: (f64, f64),
     /// Mean ‖v̄ − v_cmd‖, m/s.
     pub velocity_error: f64,
     /// Share of the episodes that survived T_max.
@@ -111,15 +114,16 @@ pub fn lateral_stats(
     catalog: &PolicyCatalog,
 ) -> BTreeMap<String, Vec<LateralStats>> {
     // (grid, policy) -> (Σ lateral, Σ full, survived, n, directions)
-    type Acc = (f64, f64, u32, u32, Vec<f64>);
+    type Acc = (f64, f64, u32, u32, Vec<f64>, BTreeMap<u64, Vec<[f64; 1]>>);
     let mut acc: BTreeMap<(String, String), Acc> = BTreeMap::new();
     for e in episodes.iter().filter(|e| polar_grids.contains(&e.grid)) {
         let a = acc
             .entry((e.grid.clone(), e.policy.clone()))
-            .or_insert_with(|| (0.0, 0.0, 0, 0, Vec::new()));
+            .or_insert_with(|| (0.0, 0.0, 0, 0, Vec::new(), BTreeMap::new()));
         let (dx, dy) = (e.v_policy_x - e.vx, e.v_policy_y - e.vy);
         a.0 += dy.abs();
         a.1 += dx.hypot(dy);
+        a.5.entry(e.seed).or_default().push([dy.abs()]);
         a.2 += u32::from(e.survived());
         a.3 += 1;
         if !a
@@ -131,13 +135,17 @@ pub fn lateral_stats(
         }
     }
     let mut out: BTreeMap<String, Vec<LateralStats>> = BTreeMap::new();
-    for ((grid, policy), (lat, full, survived, n, dirs)) in acc {
+    for ((grid, policy), (lat, full, survived, n, dirs, by_seed)) in acc {
         let n_f = f64::from(n.max(1));
+        let clusters: Vec<Vec<[f64; 1]>> = by_seed.into_values().collect();
+        let [lateral_interval] =
+            mean_intervals(&clusters, &format!("lateral\u{1f}{grid}\u{1f}{policy}"));
         out.entry(grid).or_default().push(LateralStats {
             label: catalog.style(&policy).label,
             directions: dirs.len(),
             episodes: n,
             lateral_error: lat / n_f,
+            lateral_interval,
             velocity_error: full / n_f,
             survival_rate: f64::from(survived) / n_f,
             policy,
