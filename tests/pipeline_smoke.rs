@@ -127,6 +127,34 @@ fn smoke_runs_the_whole_dag_and_a_rerun_is_a_no_op() {
     }
 }
 
+#[test]
+fn two_fresh_runs_write_byte_identical_outputs() {
+    // Every output file is a function of its stage key alone: wall times live in manifests.
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    run(a.path(), &[]);
+    run(b.path(), &[]);
+    let outputs = |root: &Path| -> Vec<PathBuf> {
+        let cache = root.join("cache");
+        let mut files: Vec<PathBuf> = walk(&cache)
+            .into_iter()
+            .filter(|p| p.components().any(|c| c.as_os_str() == "out"))
+            .map(|p| p.strip_prefix(&cache).unwrap().to_path_buf())
+            .collect();
+        files.sort();
+        files
+    };
+    let files = outputs(a.path());
+    assert_eq!(files, outputs(b.path()));
+    assert!(files.len() > 20, "{files:?}");
+    for f in &files {
+        let (x, y) = (
+            std::fs::read(a.path().join("cache").join(f)).unwrap(),
+            std::fs::read(b.path().join("cache").join(f)).unwrap(),
+        );
+        assert!(x == y, "{} differs between two runs", f.display());
+    }
+}
+
 fn walk(dir: &Path) -> Vec<PathBuf> {
     let mut out = Vec::new();
     if let Ok(rd) = std::fs::read_dir(dir) {

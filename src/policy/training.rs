@@ -411,7 +411,9 @@ pub struct TrainingMetadata {
     pub train_rollouts: Vec<u64>,
     /// Rollouts held out for validation.
     pub val_rollouts: Vec<u64>,
-    /// Wall-clock training time.
+    /// Wall-clock training time. Not written to the checkpoint (whose bytes must be a function
+    /// of the training inputs alone); read as 0 from checkpoints that have it.
+    #[serde(default, skip_serializing)]
     pub seconds: f64,
 }
 

@@ -136,10 +136,6 @@ impl Stage for TrainStage {
                         .collect(),
                 ),
             )
-            .column(
-                "seconds",
-                Values::F64(curve.iter().map(|e| e.seconds).collect()),
-            )
             .write(out, "curve")?;
         let last = curve.last();
         let best_val = curve
@@ -160,13 +156,14 @@ impl Stage for TrainStage {
             "final_train_loss": last.map(|e| e.train_loss),
             "final_val_loss": last.and_then(|e| e.val_loss),
             "best_val_loss": best_val.is_finite().then_some(best_val),
-            "seconds": last.map(|e| e.seconds),
         });
         std::fs::write(out.join(TRAIN_INFO_FILE), serde_json::to_vec_pretty(&info)?)?;
         // The view gets a runnable copy: `gaitlab episode --controller policy --policy <dir>`.
         let view = format!("policies/{}_seed{}", self.policy, self.seed);
+        // Wall time goes to the manifest (via `show`): outputs are a function of the key alone.
         let mut s = Summary::default()
             .metric("rows", n_rows as f64)
+            .metric("train_seconds", last.map_or(0.0, |e| e.seconds))
             .publish(
                 format!("{POLICY_DIR}/{WEIGHTS_FILE}"),
                 format!("{view}/{POLICY_DIR}/{WEIGHTS_FILE}"),

@@ -215,7 +215,6 @@ impl Stage for CollectStage {
             "rollouts_discarded": n_discarded,
             "discarded_by_reason": discarded,
             "nominal_rollouts": n,
-            "wall_s": start.elapsed().as_secs_f64(),
             "segments": segments,
         });
         std::fs::write(
@@ -226,6 +225,8 @@ impl Stage for CollectStage {
             .metric("rows", written.rows as f64)
             .metric("rollouts_kept", kept as f64)
             .metric("rollouts_discarded", n_discarded as f64)
+            // Wall time goes to the manifest: outputs are a function of the key alone.
+            .metric("wall_s", start.elapsed().as_secs_f64())
             .publish("collect.json", "collect.json"))
     }
 }

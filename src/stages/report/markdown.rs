@@ -409,9 +409,9 @@ fn training(md: &mut String, c: &ReportContent<'_>) {
     let _ = writeln!(md, "## Training\n");
     let _ = writeln!(
         md,
-        "| policy | seed | epochs | final train loss | final val loss | best val loss | time [s] |"
+        "| policy | seed | epochs | final train loss | final val loss | best val loss |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|");
     for run in c.runs {
         let last = run.last();
         let best = run
@@ -422,7 +422,7 @@ fn training(md: &mut String, c: &ReportContent<'_>) {
             .fold(f64::INFINITY, f64::min);
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} |",
             cell(&c.catalog.style(&run.policy).label),
             run.seed,
             run.epochs.len(),
@@ -433,7 +433,6 @@ fn training(md: &mut String, c: &ReportContent<'_>) {
             } else {
                 "n/a".to_string()
             },
-            last.map_or("n/a".to_string(), |e| num(e.seconds, 1)),
         );
     }
     let _ = writeln!(md);

@@ -20,8 +20,6 @@ pub struct EpochLoss {
     pub train_loss: f64,
     /// Validation loss.
     pub val_loss: f64,
-    /// Wall time since the start of training, s.
-    pub seconds: f64,
 }
 
 /// One trained policy: its goal name, seed and loss curve.
@@ -69,13 +67,11 @@ pub fn load_training_run(dir: &Path) -> Result<TrainingRun, ReportError> {
     let epoch = t.floats("epoch")?;
     let train_loss = t.floats("train_loss")?;
     let val_loss = t.floats("val_loss")?;
-    let seconds = t.floats("seconds")?;
     let epochs = (0..t.height())
         .map(|i| EpochLoss {
             epoch: epoch[i],
             train_loss: train_loss[i],
             val_loss: val_loss[i],
-            seconds: seconds[i],
         })
         .collect();
     Ok(TrainingRun {
