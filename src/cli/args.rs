@@ -128,4 +128,16 @@ pub enum DatasetCommand {
         /// Dataset folder (or its parquet file), e.g. results/cache/collect/<key>/out/dataset.
         path: PathBuf,
     },
+    /// A trained policy's open-loop action error on the dataset's expert rows, per gait and
+    /// phase bin, on its training and its held-out rollouts (torque-equivalent N·m).
+    PolicyError {
+        /// Dataset folder the policy was trained on.
+        path: PathBuf,
+        /// Policy checkpoint: a train stage output or `results/<experiment>/policies/<goal>_seed<s>`.
+        #[arg(long)]
+        policy: PathBuf,
+        /// Phase bins per gait cycle.
+        #[arg(long, default_value_t = 10)]
+        bins: usize,
+    },
 }

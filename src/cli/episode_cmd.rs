@@ -193,6 +193,9 @@ pub fn episode(args: &EpisodeArgs, out: &mut dyn Write) -> Result<(), CliError> 
             outcome.base_height_drift * 1e3,
             outcome.max_foot_slip * 1e3
         )?;
+        if let Some(m) = &outcome.message {
+            writeln!(out, "  why: {m}")?;
+        }
         if let Some(stats) = report.get("controller_stats") {
             writeln!(out, "  controller: {stats}")?;
         }

@@ -193,6 +193,17 @@ where
                 crate::dataset::inspect(&path).map_err(|e| CliError::Input(e.to_string()))?;
             write!(out, "{report}")?;
         }
+        Command::Dataset(args::DatasetCommand::PolicyError { path, policy, bins }) => {
+            let ds =
+                crate::dataset::Dataset::open(&path).map_err(|e| CliError::Input(e.to_string()))?;
+            let dir = policy.join(crate::stages::train::POLICY_DIR);
+            let dir = if dir.is_dir() { dir } else { policy };
+            let ckpt = crate::policy::PolicyCheckpoint::load(&dir)
+                .map_err(|e| CliError::Input(format!("--policy: {e}")))?;
+            let report = crate::eval::open_loop::open_loop_error(&ds, &ckpt, bins)
+                .map_err(|e| CliError::Input(e.to_string()))?;
+            write!(out, "{report}")?;
+        }
         Command::Gc {
             experiments,
             dry_run,

@@ -131,6 +131,9 @@ impl TrainedPolicy {
 /// Width of the time bins the shadow error is reported in, s.
 const SHADOW_BIN_S: f64 = 0.25;
 
+/// Gait-phase bins the shadow error is also reported in (per gait cycle).
+const SHADOW_PHASE_BINS: usize = 10;
+
 /// The policy drives; the expert (when shadowing) computes its torque on the same state.
 pub struct ShadowedPolicy {
     policy: PolicyController,
@@ -143,6 +146,8 @@ pub struct ShadowedPolicy {
     qd: Vec<f64>,
     /// Per bin: (sum of mean |Δτ| over ticks, ticks, sum of mean |τ_expert|).
     bins: Vec<(f64, usize, f64)>,
+    /// The same per (gait, phase bin) of the shadow expert's schedule.
+    phase_bins: std::collections::BTreeMap<(String, usize), (f64, usize, f64)>,
     /// The expert's action is applied instead of the policy's (the off-policy gap: BC's own
     /// validation error, measured in closed loop).
     expert_drives: bool,
@@ -167,6 +172,7 @@ impl ShadowedPolicy {
             q: vec![0.0; nj],
             qd: vec![0.0; nj],
             bins: Vec::new(),
+            phase_bins: std::collections::BTreeMap::new(),
             expert_drives: false,
         }
     }
@@ -249,6 +255,12 @@ impl Controller for ShadowedPolicy {
         b.0 += err;
         b.1 += 1;
         b.2 += scale;
+        let (gait, phase) = expert.gait_phase(state.t);
+        let pb = ((phase * SHADOW_PHASE_BINS as f64).floor() as usize).min(SHADOW_PHASE_BINS - 1);
+        let b = self.phase_bins.entry((gait.to_string(), pb)).or_default();
+        b.0 += err;
+        b.1 += 1;
+        b.2 += scale;
         if self.expert_drives {
             self.actuation
                 .command_for(&self.tau_expert, &self.q, &self.qd, command);
@@ -281,6 +293,19 @@ impl EpisodeController for ShadowedPolicy {
                 })
             })
             .collect();
+        let per_phase: Vec<serde_json::Value> = self
+            .phase_bins
+            .iter()
+            .map(|((gait, i), b)| {
+                json!({
+                    "gait": gait,
+                    "phase": *i as f64 / SHADOW_PHASE_BINS as f64,
+                    "ticks": b.1,
+                    "torque_error_nm": b.0 / b.1.max(1) as f64,
+                    "expert_torque_nm": b.2 / b.1.max(1) as f64,
+                })
+            })
+            .collect();
         Some(json!({
             "shadow_expert": {
                 "what": if self.expert_drives {
@@ -292,6 +317,7 @@ impl EpisodeController for ShadowedPolicy {
                 "expert_torque_nm": scale / n.max(1) as f64,
                 "bin_s": SHADOW_BIN_S,
                 "bins": per_bin,
+                "phase_bins": per_phase,
             }
         }))
     }

@@ -4,6 +4,7 @@ pub mod goal_planner;
 pub mod grid;
 pub mod metrics;
 pub mod observation;
+pub mod open_loop;
 pub mod policy_controller;
 
 pub use goal_planner::GoalPlanner;

@@ -148,6 +148,9 @@ pub fn run_episode(
         };
         if let Some(r) = reason {
             termination = Some(r);
+            if r == TerminationReason::BlowUp {
+                message = Some(blow_up_detail(sim, options.limits.max_speed));
+            }
             survived = elapsed;
             break;
         }
@@ -184,6 +187,39 @@ pub fn run_episode(
         max_foot_slip: slip,
         trace,
     })
+}
+
+/// Which velocity entry passed the blow-up guard, and for a joint where it stood against its
+/// URDF range and what torque drove it: tells a bounded action that ran a joint through its
+/// (unmodelled) stop from a simulator that diverged.
+fn blow_up_detail(sim: &Simulator, max_speed: f64) -> String {
+    let state = sim.state();
+    let Some((i, v)) = state
+        .v
+        .iter()
+        .copied()
+        .enumerate()
+        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+    else {
+        return "empty velocity vector".to_string();
+    };
+    let nvb = if state.floating_base { 6 } else { 0 };
+    if i < nvb {
+        return format!("base velocity v[{i}] = {v:.1} (guard {max_speed})");
+    }
+    let j = i - nvb;
+    let model = &sim.description().model;
+    let name = model.joint_names().get(j).cloned().unwrap_or_default();
+    let q = state.joint_positions().get(j).copied().unwrap_or(f64::NAN);
+    let (lo, hi) = model
+        .joint_limits()
+        .get(j)
+        .map_or((f64::NAN, f64::NAN), |l| (l.lower, l.upper));
+    let tau = sim.applied_torques().get(j).copied().unwrap_or(f64::NAN);
+    format!(
+        "joint {name} at {v:.1} rad/s (guard {max_speed}), q = {q:.2} rad (URDF range \
+         [{lo:.2}, {hi:.2}]), applied torque {tau:.1} N·m"
+    )
 }
 
 fn sample(state: &RobotState) -> TraceSample {
