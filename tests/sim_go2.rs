@@ -189,3 +189,44 @@ fn explicit_joint_torques_are_exact_on_a_fixed_base() {
     );
     let _ = Actuation::Torque;
 }
+
+/// A bounded torque must not drive a joint through its hard stop: a calf pushed open at 10 N·m
+/// for 0.3 s (fixed base, legs in the air) stops at its URDF bound; without the stops it spins
+/// on (the "blow-up" a policy's finite action produced in flight, issue 16).
+#[test]
+fn joints_stop_at_their_urdf_range() {
+    let desc = Arc::new(
+        RobotDescription::load_with_base(Path::new("robots/go2"), BaseKind::Fixed).unwrap(),
+    );
+    let n = desc.model.n_joints();
+    let calf = 2; // FL_calf_joint
+    let upper = desc.model.joint_limits()[calf].upper;
+    let run = |joint_limits: bool| -> (f64, f64) {
+        let opts = SimOptions {
+            ground: false,
+            joint_limits,
+            ..Default::default()
+        };
+        let mut sim = Simulator::new(desc.clone(), opts).unwrap();
+        let q = DVector::from_vec(desc.nominal_joints.clone());
+        sim.set_state(&q, &DVector::zeros(n)).unwrap();
+        let mut tau = vec![0.0; n];
+        tau[calf] = 10.0;
+        let mut q_max = f64::NEG_INFINITY;
+        for _ in 0..300 {
+            sim.step(&tau).unwrap();
+            q_max = q_max.max(sim.state().joint_positions()[calf]);
+        }
+        (q_max, sim.state().joint_positions()[calf])
+    };
+    let (stopped_max, stopped_end) = run(true);
+    assert!(
+        stopped_max < upper + 0.05 && (stopped_end - upper).abs() < 0.05,
+        "with stops: max {stopped_max}, end {stopped_end}, bound {upper}"
+    );
+    let (free_max, _) = run(false);
+    assert!(
+        free_max > upper + 1.0,
+        "without stops the calf passes {upper}: {free_max}"
+    );
+}

@@ -25,6 +25,9 @@ pub struct SimOptions {
     pub actuation: Actuation,
     /// Whether the ground plane exists (off for fixed-base tests hanging in the air).
     pub ground: bool,
+    /// Whether revolute joints stop at their URDF position range (the robot's hard stops).
+    /// Without them a leg can be driven through its own body by a bounded torque.
+    pub joint_limits: bool,
 }
 
 impl Default for SimOptions {
@@ -38,6 +41,7 @@ impl Default for SimOptions {
             self_collision: false,
             actuation: Actuation::Torque,
             ground: true,
+            joint_limits: true,
         }
     }
 }

@@ -167,10 +167,15 @@ pub(crate) fn build_world(
             * joint.origin
             * Isometry3::from_parts(Default::default(), ra);
         let frame2 = offsets[child].inverse() * Isometry3::from_parts(Default::default(), ra);
-        let data = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+        let mut builder = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
             .local_frame1(pose_to_rapier(&frame1))
-            .local_frame2(pose_to_rapier(&frame2))
-            .build();
+            .local_frame2(pose_to_rapier(&frame2));
+        // The free axis is the joint axis turned onto x, so rapier's x angle is the URDF q.
+        let range = joint.limits;
+        if options.joint_limits && range.lower < range.upper {
+            builder = builder.limits(JointAxis::AngX, [range.lower as f32, range.upper as f32]);
+        }
+        let data = builder.build();
         let mh = physics
             .multibody_joints
             .insert(handles[parent], handles[child], data, true)
