@@ -17,4 +17,14 @@ pub trait Expert: Controller {
     fn gait_phase(&self, t: f64) -> (&str, f64);
     /// Solver statistics for reports.
     fn stats(&self) -> serde_json::Value;
+    /// The command the expert follows right now, where it ramps towards the commanded one
+    /// (`None`: it follows the command as given).
+    fn followed_command(&self) -> Option<[f64; 3]> {
+        None
+    }
+    /// Continues a ramp from `followed` after [`Controller::reset`] (which restarts it from
+    /// rest): an expert restarted mid-rollout then follows what the interrupted one followed.
+    fn resume_followed_command(&mut self, followed: [f64; 3]) {
+        let _ = followed;
+    }
 }

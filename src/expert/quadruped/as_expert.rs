@@ -37,6 +37,19 @@ impl Expert for QuadrupedMpcExpert {
         (a.gait.name.as_str(), a.phase(t))
     }
 
+    fn followed_command(&self) -> Option<[f64; 3]> {
+        let c = self.command_now();
+        Some([c.vx, c.vy, c.yaw_rate])
+    }
+
+    fn resume_followed_command(&mut self, followed: [f64; 3]) {
+        self.resume_command_now(VelocityCommand {
+            vx: followed[0],
+            vy: followed[1],
+            yaw_rate: followed[2],
+        });
+    }
+
     fn stats(&self) -> serde_json::Value {
         let s = self.mpc_stats();
         json!({"mpc_solves": s.solves, "mpc_failures": s.failures, "mpc_median_ms": s.median_ms, "mpc_p99_ms": s.p99_ms, "mpc_max_ms": s.max_ms})

@@ -251,6 +251,16 @@ impl QuadrupedMpcExpert {
         self.planner.command()
     }
 
+    /// The command as followed now (ramped from rest at the acceleration limits).
+    pub fn command_now(&self) -> VelocityCommand {
+        self.planner.command_now()
+    }
+
+    /// Continues the command ramp from `now` (see [`ContactPlanner::resume_command_now`]).
+    pub fn resume_command_now(&mut self, now: VelocityCommand) {
+        self.planner.resume_command_now(now);
+    }
+
     /// Requests a gait switch at episode time `t` (applied by the scheduler's rule).
     pub fn schedule_switch(&mut self, t: f64, gait: Gait) -> Result<(), ExpertError> {
         if gait.n_feet() != self.desc.foot_frames.len() {

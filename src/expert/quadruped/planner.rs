@@ -109,6 +109,12 @@ impl ContactPlanner {
         self.started = true;
     }
 
+    /// Continues the command ramp from `now` instead of from rest; call after [`Self::reset`]
+    /// when the robot is restarted mid-rollout, already moving at the followed command.
+    pub fn resume_command_now(&mut self, now: VelocityCommand) {
+        self.cmd_now = now;
+    }
+
     /// Advances to the state's time: ramps the command, applies due switches and replans when
     /// due. Returns whether it replanned (the expert solves its MPC exactly then).
     pub fn update(&mut self, state: &RobotState) -> Result<bool, GaitError> {

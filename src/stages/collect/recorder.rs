@@ -22,6 +22,8 @@ pub struct Snapshot {
     pub v: nalgebra::DVector<f64>,
     /// Feet in contact.
     pub contact: Vec<bool>,
+    /// The command the expert was following (mid-ramp or settled), if it ramps.
+    pub followed: Option<[f64; 3]>,
 }
 
 /// Wraps an expert: applies segment commands and gait switches, records rows.
@@ -51,6 +53,8 @@ pub struct Recorder<'a> {
     pub error: Option<String>,
     /// Noise on the applied (not the recorded) torques.
     noise: Option<TorqueNoise>,
+    /// A restart's followed command: the expert resumes it instead of ramping from rest.
+    resume: Option<[f64; 3]>,
 }
 
 impl<'a> Recorder<'a> {
@@ -92,7 +96,15 @@ impl<'a> Recorder<'a> {
             snapshots: Vec::new(),
             error: None,
             noise: None,
+            resume: None,
         }
+    }
+
+    /// Restarts the expert's command ramp at `followed` (a snapshot's) rather than at rest, so
+    /// that a restarted expert tracks what the recorded velocity goal says it tracks.
+    pub fn resuming(mut self, followed: Option<[f64; 3]>) -> Self {
+        self.resume = followed;
+        self
     }
 
     /// Adds `noise` to every applied torque; the recorded action stays the expert's.
@@ -171,6 +183,7 @@ impl<'a> Recorder<'a> {
                 q: state.q.clone(),
                 v: state.v.clone(),
                 contact: state.contact.clone(),
+                followed: self.expert.followed_command(),
             });
         }
     }
@@ -182,6 +195,9 @@ impl Controller for Recorder<'_> {
             self.error = Some(e);
         }
         self.expert.reset(state);
+        if let Some(c) = self.resume {
+            self.expert.resume_followed_command(c);
+        }
         self.last_snapshot = state.t;
         self.last_phase = self.expert.gait_phase(state.t).1;
     }

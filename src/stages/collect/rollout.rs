@@ -73,6 +73,7 @@ pub fn run_rollout(ctx: &RolloutContext, index: u32, seed: u64) -> Result<Rollou
         &v0,
         duration,
         Some(ctx.rollout.perturb_every_s),
+        None,
         &mut rng,
     )?;
     let snapshots = match nominal {
@@ -116,8 +117,21 @@ pub fn run_rollout(ctx: &RolloutContext, index: u32, seed: u64) -> Result<Rollou
             };
             let id = base_id + j;
             j += 1;
+            // The restart continues the nominal expert's command ramp: restarting it from rest
+            // would brake a robot already moving at the command while the recorded velocity
+            // goal says "keep going".
             match run_one(
-                ctx, &segments, id, true, snap.t, &p.q, &p.v, duration, None, &mut rng,
+                ctx,
+                &segments,
+                id,
+                true,
+                snap.t,
+                &p.q,
+                &p.v,
+                duration,
+                None,
+                snap.followed,
+                &mut rng,
             )? {
                 Outcome::Kept(writer, _) => {
                     result.writer.merge(*writer).map_err(|e| e.to_string())?;
@@ -146,6 +160,7 @@ fn run_one(
     v: &nalgebra::DVector<f64>,
     t_end: f64,
     snapshot_every: Option<f64>,
+    resume: Option<[f64; 3]>,
     rng: &mut ChaCha8Rng,
 ) -> Result<Outcome, String> {
     let desc = &ctx.desc;
@@ -174,6 +189,7 @@ fn run_one(
         ctx.contact_horizon,
         snapshot_every,
     )
+    .resuming(resume)
     .with_noise(if ctx.rollout.action_noise.torque_fraction > 0.0 {
         TorqueNoise::new(
             &ctx.rollout.action_noise,
