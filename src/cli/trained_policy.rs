@@ -72,7 +72,7 @@ impl TrainedPolicy {
             .map(|b| {
                 GoalBlock::parse(b, info.contact_horizon as usize).ok_or_else(|| {
                     CliError::Input(format!(
-                        "{}: unknown goal block `{b}` (expected contact, velocity, gait, phase, \
+                        "{}: unknown goal block `{b}` (expected contact, velocity, gait, phase, phase_cycle, \
                          next_touchdown)",
                         info_path.display()
                     ))

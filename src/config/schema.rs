@@ -429,6 +429,8 @@ pub enum GoalBlock {
     Gait,
     /// Gait phase.
     Phase,
+    /// Gait phase as (sin 2πφ, cos 2πφ), continuous through the cycle wrap.
+    PhaseCycle,
     /// The biped contact goal: the next touchdown's target relative to the base (world
     /// axes) and the time to it (reactive_planners_ccbc's Con.).
     NextTouchdown,

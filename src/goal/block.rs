@@ -18,6 +18,9 @@ pub enum GoalBlock {
     Gait,
     /// Phase φ ∈ [0, 1) of the current gait cycle.
     Phase,
+    /// The gait phase on the unit circle, (sin 2πφ, cos 2πφ): the same clock as `phase`
+    /// without its jump from 1 to 0 at every cycle start.
+    PhaseCycle,
     /// The biped contact goal (reactive_planners_ccbc): the earliest upcoming touchdown of any
     /// foot, its target relative to the base in world axes (3), and the time to it (1).
     NextTouchdown,
@@ -48,7 +51,7 @@ pub struct Feature {
 
 impl GoalBlock {
     /// Parses a block name as written in `[goals]` (`contact`, `velocity`, `gait`, `phase`,
-    /// `next_touchdown`).
+    /// `phase_cycle`, `next_touchdown`).
     pub fn parse(name: &str, contact_horizon: usize) -> Option<Self> {
         match name {
             "contact" => Some(GoalBlock::Contact {
@@ -57,6 +60,7 @@ impl GoalBlock {
             "velocity" => Some(GoalBlock::Velocity),
             "gait" => Some(GoalBlock::Gait),
             "phase" => Some(GoalBlock::Phase),
+            "phase_cycle" => Some(GoalBlock::PhaseCycle),
             "next_touchdown" => Some(GoalBlock::NextTouchdown),
             _ => None,
         }
@@ -82,6 +86,7 @@ impl GoalBlock {
             GoalBlock::Velocity => "velocity",
             GoalBlock::Gait => "gait",
             GoalBlock::Phase => "phase",
+            GoalBlock::PhaseCycle => "phase_cycle",
             GoalBlock::NextTouchdown => "next_touchdown",
         }
     }
@@ -119,6 +124,10 @@ impl GoalBlock {
                 .map(|g| raw(format!("goal_gait_{g}")))
                 .collect(),
             GoalBlock::Phase => vec![raw("goal_phase".to_string())],
+            GoalBlock::PhaseCycle => vec![
+                raw("goal_phase_sin".to_string()),
+                raw("goal_phase_cos".to_string()),
+            ],
             GoalBlock::NextTouchdown => {
                 let mut out: Vec<Feature> = ["x", "y", "z"]
                     .iter()

@@ -11,6 +11,7 @@ pub fn block_width(block: &GoalBlock, n_feet: usize, n_gaits: usize) -> usize {
         GoalBlock::Velocity => 3,
         GoalBlock::Gait => n_gaits,
         GoalBlock::Phase => 1,
+        GoalBlock::PhaseCycle => 2,
         GoalBlock::NextTouchdown => 4,
     }
 }
@@ -59,6 +60,11 @@ pub fn write_blocks(
                 dst[inputs.gait_index] = 1.0;
             }
             GoalBlock::Phase => dst[0] = inputs.phase,
+            GoalBlock::PhaseCycle => {
+                let (s, c) = (std::f64::consts::TAU * inputs.phase).sin_cos();
+                dst[0] = s;
+                dst[1] = c;
+            }
             GoalBlock::NextTouchdown => {
                 let (_, s) = next_touchdown(inputs.switches).ok_or(GoalError::NoTouchdown {
                     have: inputs.switches.iter().map(Vec::len).max().unwrap_or(0),

@@ -109,6 +109,49 @@ mod tests {
     }
 
     #[test]
+    fn phase_cycle_is_continuous_through_the_cycle_wrap() {
+        let block = GoalBlock::PhaseCycle;
+        assert_eq!(GoalBlock::parse("phase_cycle", 1), Some(block));
+        let names: Vec<String> = block
+            .features(&[], &[])
+            .into_iter()
+            .map(|f| f.name)
+            .collect();
+        assert_eq!(names, ["goal_phase_sin", "goal_phase_cos"]);
+        assert!(block
+            .features(&[], &[])
+            .iter()
+            .all(|f| f.scaling == FeatureScaling::Raw));
+        let at = |phase: f64| -> [f64; 3] {
+            let switches: Vec<Vec<FootSwitch>> = Vec::new();
+            let inputs = GoalInputs {
+                switches: &switches,
+                command: [0.0; 3],
+                gait_index: 0,
+                n_gaits: 1,
+                phase,
+                base_orientation: nalgebra::UnitQuaternion::identity(),
+            };
+            let mut out = [0.0; 3];
+            let end = write_blocks(&[GoalBlock::Phase, block], &inputs, &mut out, 0).unwrap();
+            assert_eq!(end, 3);
+            out
+        };
+        // One control tick (1 ms of a 0.5 s cycle) either side of the wrap: the raw phase
+        // jumps by almost 1, the circle moves by 2π · 0.004 at most.
+        let (before, after) = (at(1.0 - 0.002), at(0.0 + 0.002));
+        assert!(before[0] - after[0] > 0.99);
+        let step = ((before[1] - after[1]).powi(2) + (before[2] - after[2]).powi(2)).sqrt();
+        assert!(
+            step < std::f64::consts::TAU * 0.004 + 1e-12,
+            "{before:?} {after:?}"
+        );
+        // The circle still tells every phase apart: a quarter cycle is a right angle.
+        assert!((at(0.25)[1] - 1.0).abs() < 1e-12 && at(0.25)[2].abs() < 1e-12);
+        assert!((at(0.0)[2] - 1.0).abs() < 1e-12 && at(0.0)[1].abs() < 1e-12);
+    }
+
+    #[test]
     fn next_touchdown_is_the_earliest_touchdown_of_any_foot_in_world_axes() {
         let lift = |t: f64| FootSwitch {
             in_contact_after: false,

@@ -20,6 +20,7 @@ pub fn goal_blocks(spec: &GoalSpec) -> Vec<GoalBlock> {
             ConfigBlock::Velocity => GoalBlock::Velocity,
             ConfigBlock::Gait => GoalBlock::Gait,
             ConfigBlock::Phase => GoalBlock::Phase,
+            ConfigBlock::PhaseCycle => GoalBlock::PhaseCycle,
             ConfigBlock::NextTouchdown => GoalBlock::NextTouchdown,
         })
         .collect()

@@ -131,7 +131,8 @@ pub fn optional_blocks(blocks: &[GoalBlock]) -> Vec<GoalBlock> {
 }
 
 /// The dataset layout for a robot (its state layout) and gait list: the contact block with
-/// the stored horizon, velocity, gait and phase, then the optional blocks among `declared`.
+/// the stored horizon, velocity, gait and phase (both encodings), then the optional blocks
+/// among `declared`.
 pub fn dataset_schema(
     desc: &RobotDescription,
     gaits: &[String],
@@ -144,6 +145,7 @@ pub fn dataset_schema(
         GoalBlock::Velocity,
         GoalBlock::Gait,
         GoalBlock::Phase,
+        GoalBlock::PhaseCycle,
     ];
     goal_blocks.extend(optional_blocks(declared));
     Ok(DatasetSchema::new(SchemaSpec {

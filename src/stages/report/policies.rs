@@ -33,7 +33,7 @@ pub fn blocks_label(spec: &GoalSpec) -> String {
     let parts: Vec<&str> = spec
         .blocks
         .iter()
-        .filter(|b| !(implicit_phase && **b == GoalBlock::Phase))
+        .filter(|b| !(implicit_phase && is_phase(b)))
         .map(|b| match b {
             // Both contact goals are the paper's Con.: the quadruped's per-foot switches and
             // the biped's next touchdown.
@@ -41,6 +41,7 @@ pub fn blocks_label(spec: &GoalSpec) -> String {
             GoalBlock::Velocity => "Vel.",
             GoalBlock::Gait => "Gait",
             GoalBlock::Phase => "Phase",
+            GoalBlock::PhaseCycle => "Phase(sin,cos)",
         })
         .collect();
     let mut label = parts.join("+");
@@ -50,6 +51,11 @@ pub fn blocks_label(spec: &GoalSpec) -> String {
     label
 }
 
+/// Either encoding of the gait phase.
+fn is_phase(b: &GoalBlock) -> bool {
+    matches!(b, GoalBlock::Phase | GoalBlock::PhaseCycle)
+}
+
 /// Whether `spec` has exactly the blocks of `want` (any order), `phase` aside: the paper's
 /// velocity-conditioned representations carry the phase with them. `next_touchdown` counts as
 /// `contact` (the biped's form of the contact goal).
@@ -57,7 +63,7 @@ pub fn has_blocks(spec: &[GoalBlock], want: &[GoalBlock]) -> bool {
     let strip = |v: &[GoalBlock]| -> Vec<GoalBlock> {
         v.iter()
             .copied()
-            .filter(|b| *b != GoalBlock::Phase || v.len() == 1)
+            .filter(|b| !is_phase(b) || v.len() == 1)
             .map(|b| match b {
                 GoalBlock::NextTouchdown => GoalBlock::Contact,
                 b => b,
