@@ -25,6 +25,8 @@ pub struct Snapshot {
     pub contact: Vec<bool>,
     /// The expert's internal state there.
     pub expert: ExpertSnapshot,
+    /// The command the expert was following (mid-ramp or settled), if it ramps.
+    pub followed: Option<[f64; 3]>,
 }
 
 /// Wraps an expert: applies segment commands and gait switches, records rows.
@@ -54,6 +56,8 @@ pub struct Recorder<'a> {
     pub error: Option<String>,
     /// Noise on the applied (not the recorded) torques.
     noise: Option<TorqueNoise>,
+    /// A restart's followed command: the expert resumes it instead of ramping from rest.
+    resume: Option<[f64; 3]>,
 }
 
 impl<'a> Recorder<'a> {
@@ -95,7 +99,15 @@ impl<'a> Recorder<'a> {
             snapshots: Vec::new(),
             error: None,
             noise: None,
+            resume: None,
         }
+    }
+
+    /// Restarts the expert's command ramp at `followed` (a snapshot's) rather than at rest, so
+    /// that a restarted expert tracks what the recorded velocity goal says it tracks.
+    pub fn resuming(mut self, followed: Option<[f64; 3]>) -> Self {
+        self.resume = followed;
+        self
     }
 
     /// Adds `noise` to every applied torque; the recorded action stays the expert's.
@@ -180,6 +192,7 @@ impl<'a> Recorder<'a> {
                 v: state.v.clone(),
                 contact: self.expert.restart_contacts(state),
                 expert,
+                followed: self.expert.followed_command(),
             });
         }
     }
@@ -191,6 +204,9 @@ impl Controller for Recorder<'_> {
             self.error = Some(e);
         }
         self.expert.reset(state);
+        if let Some(c) = self.resume {
+            self.expert.resume_followed_command(c);
+        }
         self.last_snapshot = state.t;
         self.last_phase = self.expert.gait_phase(state.t).1;
     }

@@ -77,6 +77,7 @@ pub fn run_rollout(ctx: &RolloutContext, index: u32, seed: u64) -> Result<Rollou
         start,
         duration,
         Some(ctx.rollout.perturb_every_s),
+        None,
         &mut rng,
     )?;
     let snapshots = match nominal {
@@ -126,7 +127,20 @@ pub fn run_rollout(ctx: &RolloutContext, index: u32, seed: u64) -> Result<Rollou
                 v: &p.v,
                 expert: Some(&snap.expert),
             };
-            match run_one(ctx, &segments, id, true, start, duration, None, &mut rng)? {
+            // The restart continues the nominal expert's command ramp: restarting it from rest
+            // would brake a robot already moving at the command while the recorded velocity
+            // goal says "keep going".
+            match run_one(
+                ctx,
+                &segments,
+                id,
+                true,
+                start,
+                duration,
+                None,
+                snap.followed,
+                &mut rng,
+            )? {
                 Outcome::Kept(writer, _) => {
                     result.writer.merge(*writer).map_err(|e| e.to_string())?;
                     result.kept += 1;
@@ -162,6 +176,7 @@ fn run_one(
     start: Start<'_>,
     t_end: f64,
     snapshot_every: Option<f64>,
+    resume: Option<[f64; 3]>,
     rng: &mut ChaCha8Rng,
 ) -> Result<Outcome, String> {
     let desc = &ctx.desc;
@@ -194,6 +209,7 @@ fn run_one(
         ctx.contact_horizon,
         snapshot_every,
     )
+    .resuming(resume)
     .with_noise(if ctx.rollout.action_noise.torque_fraction > 0.0 {
         TorqueNoise::new(
             &ctx.rollout.action_noise,
