@@ -11,9 +11,9 @@ use gaitlab::engine::provenance::{copy_figures, FigureList};
 use gaitlab::engine::{Experiment, Store};
 
 /// Entry point; `args` are the experiment files to refresh (all when empty).
-pub fn run(args: Vec<String>) -> Result<(), String> {
+pub fn run(args: Vec<String>) -> Result<(), Box<dyn std::error::Error>> {
     let figures_dir = Path::new("docs/figures");
-    let list = FigureList::read(&figures_dir.join("figures.toml")).map_err(|e| e.to_string())?;
+    let list = FigureList::read(&figures_dir.join("figures.toml"))?;
     let wanted: Vec<String> = if args.is_empty() {
         list.experiments()
     } else {
@@ -26,12 +26,10 @@ pub fn run(args: Vec<String>) -> Result<(), String> {
             return Err(format!(
                 "{exp} ships no figure in docs/figures/figures.toml (it lists: {})",
                 list.experiments().join(", ")
-            ));
+            )
+            .into());
         }
-        experiments.push((
-            exp.clone(),
-            Experiment::load(Path::new(exp), &[], &p).map_err(|e| e.to_string())?,
-        ));
+        experiments.push((exp.clone(), Experiment::load(Path::new(exp), &[], &p)?));
     }
     let graphs: BTreeMap<String, &gaitlab::engine::Graph> = experiments
         .iter()
@@ -50,8 +48,7 @@ pub fn run(args: Vec<String>) -> Result<(), String> {
         &Store::new("results"),
         figures_dir,
         &revision,
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     for f in copied {
         println!("copied {}", f.display());
     }
