@@ -130,29 +130,22 @@ pub fn explain(
             short(&c.after)
         ));
     }
-    let modules: std::collections::BTreeSet<&String> =
-        prev.code.keys().chain(cur.code.keys()).collect();
-    for m in modules {
-        match (prev.code.get(m), cur.code.get(m)) {
-            (Some(a), Some(b)) if a != b => out.push(format!("code of src/{m} changed")),
-            (None, Some(_)) => out.push(format!("now depends on src/{m}")),
-            (Some(_), None) => out.push(format!("no longer depends on src/{m}")),
-            _ => {}
-        }
-    }
-    let crates: std::collections::BTreeSet<&String> = prev
-        .dependencies
-        .keys()
-        .chain(cur.dependencies.keys())
-        .collect();
-    for c in crates {
-        match (prev.dependencies.get(c), cur.dependencies.get(c)) {
-            (Some(a), Some(b)) if a != b => out.push(format!("dependency {c} {a} -> {b}")),
-            (None, Some(b)) => out.push(format!("now links dependency {c} {b}")),
-            (Some(a), None) => out.push(format!("no longer links dependency {c} {a}")),
-            _ => {}
-        }
-    }
+    map_changes(&prev.code, &cur.code, &mut out, |m, change| match change {
+        (Some(_), Some(_)) => format!("code of src/{m} changed"),
+        (None, _) => format!("now depends on src/{m}"),
+        (_, None) => format!("no longer depends on src/{m}"),
+    });
+    map_changes(
+        &prev.dependencies,
+        &cur.dependencies,
+        &mut out,
+        |c, change| match change {
+            (Some(a), Some(b)) => format!("dependency {c} {a} -> {b}"),
+            (None, Some(b)) => format!("now links dependency {c} {b}"),
+            (Some(a), _) => format!("no longer links dependency {c} {a}"),
+            (None, None) => String::new(),
+        },
+    );
     if prev.toolchain != cur.toolchain {
         let was = if prev.toolchain.is_empty() {
             "(not recorded)"
@@ -185,6 +178,22 @@ pub fn explain(
         out.push("key changed".into());
     }
     out
+}
+
+/// Appends `say(key, (before, after))` for every key whose value differs between two maps.
+fn map_changes(
+    prev: &std::collections::BTreeMap<String, String>,
+    cur: &std::collections::BTreeMap<String, String>,
+    out: &mut Vec<String>,
+    say: impl Fn(&str, (Option<&String>, Option<&String>)) -> String,
+) {
+    let keys: std::collections::BTreeSet<&String> = prev.keys().chain(cur.keys()).collect();
+    for k in keys {
+        let (a, b) = (prev.get(k), cur.get(k));
+        if a != b {
+            out.push(say(k, (a, b)));
+        }
+    }
 }
 
 /// Plans a run of `graph` for `experiment` against the store; `force` selectors count as runs.
