@@ -43,18 +43,19 @@ fn main() {
             .components()
             .map(|c| c.as_os_str().to_string_lossy().into_owned())
             .collect();
+        // Paths relative to the manifest, resolved when the crate compiles: a target folder
+        // shared by two checkouts (CI's clone and the developer's) must not read the other's files.
+        let rel = rel.join("/");
         code.push_str(&format!(
-            "    ({:?}, include_str!({:?})),\n",
-            rel.join("/"),
-            f.display().to_string()
+            "    ({rel:?}, include_str!(concat!(env!(\"CARGO_MANIFEST_DIR\"), \"/src/{rel}\"))),\n"
         ));
     }
     code.push_str("];\n");
     let lock = root.join("Cargo.lock");
     if lock.exists() {
         code.push_str(&format!(
-            "/// The workspace's Cargo.lock.\npub const CARGO_LOCK: &str = include_str!({:?});\n",
-            lock.display().to_string()
+            "/// The workspace's Cargo.lock.\npub const CARGO_LOCK: &str = \
+             include_str!(concat!(env!(\"CARGO_MANIFEST_DIR\"), \"/Cargo.lock\"));\n"
         ));
     } else {
         code.push_str(
