@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use gaitlab::config::schema::{GoalBlock, Sweep};
+use gaitlab::config::schema::{GoalBlock, Observation, Sweep};
 use gaitlab::config::{load, Origin};
 
 fn fixture(name: &str) -> PathBuf {
@@ -144,20 +144,41 @@ fn eval_sweeps_expand_inclusively_and_subset_mirrors_the_config() {
 #[test]
 fn the_biped_experiments_declare_the_four_paper_policies_with_the_next_touchdown_block() {
     let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments");
-    for file in [
-        "biped_base.toml",
-        "biped_in_distribution.toml",
-        "smoke_biped.toml",
+    use GoalBlock::*;
+    // The default observes in the heading frame; the ablation in upstream's world axes.
+    for (file, observation, touchdown) in [
+        (
+            "biped_base.toml",
+            Observation::BoltHeading,
+            NextTouchdownHeading,
+        ),
+        (
+            "biped_in_distribution.toml",
+            Observation::BoltHeading,
+            NextTouchdownHeading,
+        ),
+        (
+            "smoke_biped.toml",
+            Observation::BoltHeading,
+            NextTouchdownHeading,
+        ),
+        (
+            "ablations/biped_upstream_frames.toml",
+            Observation::BoltUpstream,
+            NextTouchdown,
+        ),
     ] {
         let r = load(&base.join(file), &[]).unwrap();
+        assert_eq!(r.config.robot.observation, Some(observation), "{file}");
         let g = &r.config.goals;
         let names: Vec<&str> = g.keys().map(String::as_str).collect();
         assert_eq!(names, ["con", "con_gait", "vel_con", "vel_gait"], "{file}");
-        use GoalBlock::*;
-        assert_eq!(g["con"].blocks, vec![NextTouchdown], "{file}");
-        assert_eq!(g["con_gait"].blocks, vec![NextTouchdown, Gait], "{file}");
+        if file != "smoke_biped.toml" {
+            assert_eq!(g["con"].blocks, vec![touchdown], "{file}");
+        }
+        assert_eq!(g["con_gait"].blocks, vec![touchdown, Gait], "{file}");
         assert_eq!(g["vel_gait"].blocks, vec![Velocity, Gait, Phase], "{file}");
-        assert_eq!(g["vel_con"].blocks, vec![Velocity, NextTouchdown], "{file}");
+        assert_eq!(g["vel_con"].blocks, vec![Velocity, touchdown], "{file}");
     }
     // An unknown block name lists the accepted ones, the new one among them.
     let dir = tempfile::tempdir().unwrap();

@@ -43,27 +43,90 @@ fn untrained_policy(inputs: &[(String, FeatureScaling)], outputs: Vec<String>) -
 fn bolt_online_observation_equals_the_dataset_row_of_the_same_state() {
     let desc = bolt();
     assert_eq!(desc.observation, StateLayout::BoltUpstream);
-    let gaits = vec!["run".to_string(), "walk".to_string()];
     // Vel.+Con.: both the next-touchdown block and a plain one.
     let blocks = vec![GoalBlock::Velocity, GoalBlock::NextTouchdown];
+    let expect = [
+        "plan_contact_FL",
+        "plan_contact_FR",
+        "goal_cmd_vx",
+        "goal_cmd_vy",
+        "goal_cmd_yaw_rate",
+        "goal_next_touchdown_w_x",
+    ];
+    let (ds, n) = online_equals_row(
+        desc,
+        blocks,
+        ("base_quat", &expect, "goal_next_touchdown_time"),
+    );
+    let col = |c: &str| ds.column_f64(c).unwrap();
+    for z in col("foot_FL_w_z").iter().chain(&col("foot_FR_w_z")) {
+        assert!(*z < -0.15, "foot z {z} relative to the base");
+    }
+    let (tz, tt) = (
+        col("goal_next_touchdown_w_z"),
+        col("goal_next_touchdown_time"),
+    );
+    for r in 0..n {
+        assert!(tz[r] < -0.15, "touchdown target z {} at row {r}", tz[r]);
+        assert!((0.0..0.45).contains(&tt[r]), "time to touchdown {}", tt[r]);
+    }
+}
+
+#[test]
+fn bolt_heading_observation_equals_the_dataset_row_of_the_same_state() {
+    let mut desc = (*bolt()).clone();
+    desc.observation = StateLayout::BoltHeading;
+    let blocks = vec![GoalBlock::Velocity, GoalBlock::NextTouchdownHeading];
+    let expect = [
+        "plan_contact_FL",
+        "plan_contact_FR",
+        "goal_cmd_vx",
+        "goal_cmd_vy",
+        "goal_cmd_yaw_rate",
+        "goal_next_touchdown_h_x",
+    ];
+    let (ds, n) = online_equals_row(
+        Arc::new(desc),
+        blocks,
+        ("base_tilt", &expect, "goal_next_touchdown_h_time"),
+    );
+    let col = |c: &str| ds.column_f64(c).unwrap();
+    assert!(
+        ds.column_f64("foot_FL_w_z").is_err(),
+        "world-axes feet are not stored"
+    );
+    for z in col("foot_FL_h_z").iter().chain(&col("foot_FR_h_z")) {
+        assert!(*z < -0.15, "foot z {z} relative to the base");
+    }
+    let (tz, tt) = (
+        col("goal_next_touchdown_h_z"),
+        col("goal_next_touchdown_h_time"),
+    );
+    for r in 0..n {
+        assert!(tz[r] < -0.15, "touchdown target z {} at row {r}", tz[r]);
+        assert!((0.0..0.45).contains(&tt[r]), "time to touchdown {}", tt[r]);
+    }
+}
+
+/// Runs the expert walking then running, writes each state's row and builds the online
+/// observation of the same state; asserts they are equal and returns the dataset and its rows.
+/// `names`: the quaternion columns' prefix, columns 29..35, the last column.
+fn online_equals_row(
+    desc: Arc<RobotDescription>,
+    blocks: Vec<GoalBlock>,
+    names: (&str, &[&str; 6], &str),
+) -> (Dataset, usize) {
+    let gaits = vec!["run".to_string(), "walk".to_string()];
     let schema = Arc::new(dataset_schema(&desc, &gaits, &blocks).unwrap());
     let inputs = input_columns(&schema, &blocks).unwrap();
     assert_eq!(schema.policy_state_features().len(), 31);
     assert_eq!(inputs.len(), 31 + 3 + 4);
-    let names: Vec<&str> = inputs.iter().map(|(n, _)| n.as_str()).collect();
-    assert_eq!(&names[..2], &["base_z", "base_quat_x"]);
-    assert_eq!(
-        &names[29..35],
-        &[
-            "plan_contact_FL",
-            "plan_contact_FR",
-            "goal_cmd_vx",
-            "goal_cmd_vy",
-            "goal_cmd_yaw_rate",
-            "goal_next_touchdown_w_x"
-        ]
-    );
-    assert_eq!(names[37], "goal_next_touchdown_time");
+    let quat = names.0;
+    let names_all: Vec<&str> = inputs.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(names_all[..2], ["base_z", &format!("{quat}_x")]);
+    assert_eq!(&names_all[29..35], names.1);
+    assert_eq!(names_all[37], names.2);
+    let names = names_all;
 
     let section = ExpertSection {
         kind: ExpertKind::BipedDcm,
@@ -132,7 +195,7 @@ fn bolt_online_observation_equals_the_dataset_row_of_the_same_state() {
     let dir = tempfile::tempdir().unwrap();
     writer.finish(dir.path()).unwrap();
     let ds = Dataset::open(dir.path()).unwrap();
-    assert_eq!(ds.schema().state_layout(), StateLayout::BoltUpstream);
+    assert_eq!(ds.schema().state_layout(), desc.observation);
     let (x, n, d) = ds.matrix::<f64, _>(&names).unwrap();
     assert_eq!((n, d), (observed.len(), 38));
     for (r, obs) in observed.iter().enumerate() {
@@ -151,23 +214,13 @@ fn bolt_online_observation_equals_the_dataset_row_of_the_same_state() {
         "running has flight phases with no planned contact"
     );
     assert!(!has(1.0, 1.0), "no double support in the plan");
-    for z in col("foot_FL_w_z").iter().chain(&col("foot_FR_w_z")) {
-        assert!(*z < -0.15, "foot z {z} relative to the base");
-    }
-    let quat: Vec<Vec<f64>> = ["x", "y", "z", "w"]
+    let q: Vec<Vec<f64>> = ["x", "y", "z", "w"]
         .iter()
-        .map(|a| col(&format!("base_quat_{a}")))
+        .map(|a| col(&format!("{quat}_{a}")))
         .collect();
     for r in 0..n {
-        let norm2: f64 = quat.iter().map(|q| q[r] * q[r]).sum();
+        let norm2: f64 = q.iter().map(|q| q[r] * q[r]).sum();
         assert!((norm2 - 1.0).abs() < 1e-9);
     }
-    let (tz, tt) = (
-        col("goal_next_touchdown_w_z"),
-        col("goal_next_touchdown_time"),
-    );
-    for r in 0..n {
-        assert!(tz[r] < -0.15, "touchdown target z {} at row {r}", tz[r]);
-        assert!((0.0..0.45).contains(&tt[r]), "time to touchdown {}", tt[r]);
-    }
+    (ds, n)
 }

@@ -28,9 +28,14 @@ fn biped_smoke_runs_collect_train_eval_and_plot() {
     assert_eq!(ds.schema().n_joints(), 6);
     assert_eq!(ds.schema().n_feet(), 2);
     assert!(ds.n_rows() > 200, "{} rows", ds.n_rows());
-    // Bolt's upstream observation (31) and the declared next-touchdown goal are stored.
-    assert_eq!(ds.schema().state_layout(), StateLayout::BoltUpstream);
+    // Bolt's heading-frame observation (31, biped_base.toml) and both declared next-touchdown
+    // goals (smoke_biped's con in world axes, the others' in the heading frame) are stored.
+    assert_eq!(ds.schema().state_layout(), StateLayout::BoltHeading);
     assert_eq!(ds.schema().policy_state_features().len(), 31);
+    assert_eq!(
+        ds.column_f64("goal_next_touchdown_time").unwrap(),
+        ds.column_f64("goal_next_touchdown_h_time").unwrap()
+    );
     let tt = ds.column_f64("goal_next_touchdown_time").unwrap();
     assert!(
         tt.iter().all(|t| (0.0..1.0).contains(t)),
@@ -71,7 +76,7 @@ fn biped_smoke_runs_collect_train_eval_and_plot() {
             &std::fs::read_to_string(t.join("out").join("train.json")).unwrap(),
         )
         .unwrap();
-        assert_eq!(info["observation"], "bolt_upstream", "{info}");
+        assert_eq!(info["observation"], "bolt_heading", "{info}");
         widths.push((
             info["policy"].as_str().unwrap().to_string(),
             info["inputs"].as_u64().unwrap(),
@@ -144,8 +149,9 @@ fn biped_smoke_runs_collect_train_eval_and_plot() {
     assert_eq!(expert_rows, 8);
 
     let view = dir.path().join("smoke_biped");
-    // A published Bolt policy runs from the CLI; one whose train.json names another state
-    // layout is refused with a message naming both layouts.
+    // A published Bolt policy runs from the CLI (in the layout its train.json names, not
+    // robot.toml's); one whose train.json names a layout its inputs are not is refused with
+    // a message naming the layout and the stored inputs.
     let published = view.join("policies").join("vel_con_seed0");
     let episode = |policy: &Path| common::policy_episode("bolt", policy, "0.2", &[]);
     let out = episode(&published).unwrap_or_else(|e| panic!("episode: {e}"));
@@ -158,17 +164,17 @@ fn biped_smoke_runs_collect_train_eval_and_plot() {
         std::fs::copy(published.join(f), copy.join(f)).unwrap();
     }
     let info = std::fs::read_to_string(published.join("train.json")).unwrap();
-    assert!(info.contains("\"bolt_upstream\""), "{info}");
+    assert!(info.contains("\"bolt_heading\""), "{info}");
     std::fs::write(
         copy.join("train.json"),
-        info.replace("\"bolt_upstream\"", "\"generic\""),
+        info.replace("\"bolt_heading\"", "\"generic\""),
     )
     .unwrap();
     let err = episode(&copy)
         .expect_err("layout mismatch refused")
         .to_string();
     assert!(
-        err.contains("`generic`") && err.contains("`bolt_upstream`"),
+        err.contains("`generic`") && err.contains("base_tilt_x"),
         "{err}"
     );
     let report = std::fs::read_to_string(view.join("report.md")).expect("report.md");

@@ -45,7 +45,6 @@ pub struct TrainedPolicy {
     gaits: Vec<String>,
     action: ActionKind,
     observation: StateLayout,
-    info_path: std::path::PathBuf,
 }
 
 impl TrainedPolicy {
@@ -73,7 +72,7 @@ impl TrainedPolicy {
                 GoalBlock::parse(b, info.contact_horizon as usize).ok_or_else(|| {
                     CliError::Input(format!(
                         "{}: unknown goal block `{b}` (expected contact, velocity, gait, phase, phase_cycle, \
-                         next_touchdown)",
+                         next_touchdown, next_touchdown_heading)",
                         info_path.display()
                     ))
                 })
@@ -81,9 +80,10 @@ impl TrainedPolicy {
             .collect::<Result<_, _>>()?;
         let observation = StateLayout::parse(&info.observation).ok_or_else(|| {
             CliError::Input(format!(
-                "{}: unknown observation layout `{}` (expected generic, bolt_upstream)",
+                "{}: unknown observation layout `{}` (expected one of {})",
                 info_path.display(),
-                info.observation
+                info.observation,
+                StateLayout::NAMES.join(", ")
             ))
         })?;
         let policy = Policy::load(&dir.join(POLICY_DIR))
@@ -94,7 +94,6 @@ impl TrainedPolicy {
             gaits: info.gaits,
             action: info.action,
             observation,
-            info_path,
         })
     }
 
@@ -105,16 +104,18 @@ impl TrainedPolicy {
         expert: &ExpertSection,
         spec: &EpisodeSpec,
     ) -> Result<(PolicyController, Actuation), CliError> {
-        if self.observation != desc.observation {
-            return Err(CliError::Input(format!(
-                "{}: the policy observes the `{}` state layout, robot `{}` ({}) uses `{}`",
-                self.info_path.display(),
-                self.observation.name(),
-                desc.name,
-                desc.dir.join("robot.toml").display(),
-                desc.observation.name()
-            )));
-        }
+        // The policy's own layout wins over robot.toml's default: an experiment may have
+        // trained it on another (`[robot] observation`), and every layout is computed from
+        // the simulated state alone.
+        let observed;
+        let desc = if self.observation == desc.observation {
+            desc
+        } else {
+            let mut d = (**desc).clone();
+            d.observation = self.observation;
+            observed = Arc::new(d);
+            &observed
+        };
         build_policy_controller(
             desc,
             expert,

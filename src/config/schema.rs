@@ -70,6 +70,22 @@ pub struct RobotSection {
     /// Folder holding `robot.toml` and the URDF (default `"robots/<name>"`).
     #[serde(default)]
     pub dir: Option<String>,
+    /// The policy's state features, in place of robot.toml's `observation` (an ablation of
+    /// the observation frame without a second robot folder).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub observation: Option<Observation>,
+}
+
+/// A robot-state feature layout (robot.toml `observation`; docs/dataset.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Observation {
+    /// Gravity in base, joints, base twist, joint rates, feet in base.
+    Generic,
+    /// reactive_planners_ccbc's Bolt state: base quaternion and feet in world axes.
+    BoltUpstream,
+    /// The Bolt state made yaw-invariant: base tilt and feet in the heading frame.
+    BoltHeading,
 }
 
 fn default_robot_name() -> String {
@@ -81,6 +97,7 @@ impl Default for RobotSection {
         Self {
             name: default_robot_name(),
             dir: None,
+            observation: None,
         }
     }
 }
@@ -492,6 +509,8 @@ pub enum GoalBlock {
     /// The biped contact goal: the next touchdown's target relative to the base (world
     /// axes) and the time to it (reactive_planners_ccbc's Con.).
     NextTouchdown,
+    /// The next touchdown in the base's heading frame (yaw-invariant) and the time to it.
+    NextTouchdownHeading,
 }
 
 /// The paper's four goal representations, usable as `name = "preset"`.

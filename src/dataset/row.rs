@@ -1,7 +1,7 @@
 //! One sample's values in the dataset's layout, filled from a simulator state without allocating.
 
 use super::{DatasetError, DatasetSchema};
-use crate::goal::{planned_contact, FootSwitch};
+use crate::goal::{planned_contact, tilt_quaternion, to_heading, FootSwitch};
 use crate::sim::RobotState;
 
 /// The state part of a row, in the schema's units and frames.
@@ -11,6 +11,8 @@ pub struct SampleState {
     pub base_z: f64,
     /// Base orientation (base to world), `[x, y, z, w]`.
     pub base_quat: [f64; 4],
+    /// Base orientation relative to its heading frame (roll and pitch only), `[x, y, z, w]`.
+    pub base_tilt: [f64; 4],
     /// Unit gravity direction in the base frame.
     pub gravity_b: [f64; 3],
     /// Base linear velocity in the base frame, m/s.
@@ -25,6 +27,8 @@ pub struct SampleState {
     pub feet_b: Vec<[f64; 3]>,
     /// Foot positions relative to the base origin, in world axes, m.
     pub feet_w: Vec<[f64; 3]>,
+    /// Foot positions relative to the base origin, in the base's heading frame, m.
+    pub feet_h: Vec<[f64; 3]>,
     /// Contact flags per foot.
     pub contact: Vec<bool>,
     /// Planned contact per foot (the plan's, not the sensor's; see
@@ -38,6 +42,7 @@ impl SampleState {
         Self {
             base_z: 0.0,
             base_quat: [0.0, 0.0, 0.0, 1.0],
+            base_tilt: [0.0, 0.0, 0.0, 1.0],
             gravity_b: [0.0, 0.0, -1.0],
             base_lin_vel_b: [0.0; 3],
             base_ang_vel_b: [0.0; 3],
@@ -45,6 +50,7 @@ impl SampleState {
             dq: vec![0.0; n_joints],
             feet_b: vec![[0.0; 3]; n_feet],
             feet_w: vec![[0.0; 3]; n_feet],
+            feet_h: vec![[0.0; 3]; n_feet],
             contact: vec![false; n_feet],
             plan_contact: vec![false; n_feet],
         }
@@ -63,6 +69,7 @@ impl SampleState {
         let qv = r.quaternion().coords; // nalgebra stores [i, j, k, w]
         self.base_z = p.z;
         self.base_quat = [qv.x, qv.y, qv.z, qv.w];
+        self.base_tilt = tilt_quaternion(&r);
         let g = state.gravity_in_base();
         self.gravity_b = [g.x, g.y, g.z];
         let v = state.base_linear_velocity_local();
@@ -72,15 +79,18 @@ impl SampleState {
         self.q.copy_from_slice(qj);
         self.dq.copy_from_slice(vj);
         check("feet_w", self.feet_w.len(), state.foot_pos.len())?;
+        check("feet_h", self.feet_h.len(), state.foot_pos.len())?;
         let rinv = r.inverse();
-        for ((dst, dst_w), pf) in self
+        for (((dst, dst_w), dst_h), pf) in self
             .feet_b
             .iter_mut()
             .zip(self.feet_w.iter_mut())
+            .zip(self.feet_h.iter_mut())
             .zip(&state.foot_pos)
         {
             let fw = pf - p;
             *dst_w = [fw.x, fw.y, fw.z];
+            *dst_h = to_heading(&r, &fw);
             let fb = rinv * fw;
             *dst = [fb.x, fb.y, fb.z];
         }
@@ -160,6 +170,7 @@ impl RowValues<'_> {
         check("state.feet_b", n_feet, self.state.feet_b.len())?;
         check("state.contact", n_feet, self.state.contact.len())?;
         check("state.feet_w", n_feet, self.state.feet_w.len())?;
+        check("state.feet_h", n_feet, self.state.feet_h.len())?;
         check("state.plan_contact", n_feet, self.state.plan_contact.len())?;
         check("tau", n_joints, self.tau.len())?;
         check("goals", schema.goal_width(), self.goals.len())?;

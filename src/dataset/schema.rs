@@ -58,6 +58,8 @@ pub enum ColumnFrame {
     World,
     /// The base body frame.
     Base,
+    /// World axes turned by the base yaw (the heading frame; roll and pitch left out).
+    Heading,
     /// Joint space (one value per actuated joint).
     Joint,
 }
@@ -195,6 +197,10 @@ impl Builder {
 fn goal_unit(name: &str) -> (&'static str, ColumnFrame) {
     if name.starts_with("goal_next_touchdown_w_") {
         ("m", ColumnFrame::World)
+    } else if name == "goal_next_touchdown_h_time" {
+        ("s", ColumnFrame::None)
+    } else if name.starts_with("goal_next_touchdown_h_") {
+        ("m", ColumnFrame::Heading)
     } else if name.contains("_target_") {
         ("m", ColumnFrame::Base)
     } else if name.ends_with("_time") {
@@ -306,12 +312,24 @@ impl DatasetSchema {
                 b.state(format!("foot_{f}_b_{a}"), "m", F::Base);
             }
         }
+        if spec.state_layout == StateLayout::BoltHeading {
+            for a in ["x", "y", "z", "w"] {
+                b.state(format!("base_tilt_{a}"), "1", F::Heading);
+            }
+            for f in &spec.feet {
+                for a in XYZ {
+                    b.state(format!("foot_{f}_h_{a}"), "m", F::Heading);
+                }
+            }
+        }
         if spec.state_layout == StateLayout::BoltUpstream {
             for f in &spec.feet {
                 for a in XYZ {
                     b.state(format!("foot_{f}_w_{a}"), "m", F::World);
                 }
             }
+        }
+        if spec.state_layout.is_bolt() {
             for f in &spec.feet {
                 let n = format!("plan_contact_{f}");
                 b.add(n, D::F64, "1", F::None, R::State, S::Raw);
@@ -464,7 +482,9 @@ impl DatasetSchema {
     ///   base plus joint velocities (v), feet positions in base — 45 for Go2, 27 for Bolt;
     /// - bolt_upstream (reactive_planners_ccbc's `shared_state`, 31 for Bolt): q[2:] (base
     ///   height, base quaternion xyzw, joint positions), v (base twist in base, joint
-    ///   velocities), feet − base in world axes, planned contact per foot.
+    ///   velocities), feet − base in world axes, planned contact per foot;
+    /// - bolt_heading (31): bolt_upstream made yaw-invariant: the base tilt (orientation
+    ///   relative to the heading frame) for the quaternion, feet − base in the heading frame.
     ///
     /// Everything is z-scored except the planned contact flags (raw).
     pub fn policy_state_features(&self) -> Vec<Feature> {
@@ -492,18 +512,24 @@ impl DatasetSchema {
                     out.extend(XYZ.iter().map(|a| norm(format!("foot_{f}_b_{a}"))));
                 }
             }
-            StateLayout::BoltUpstream => {
+            StateLayout::BoltUpstream | StateLayout::BoltHeading => {
+                let heading = self.spec.state_layout == StateLayout::BoltHeading;
+                let (quat, feet) = if heading {
+                    ("tilt", "h")
+                } else {
+                    ("quat", "w")
+                };
                 out.push(norm("base_z".to_string()));
                 out.extend(
                     ["x", "y", "z", "w"]
                         .iter()
-                        .map(|a| norm(format!("base_quat_{a}"))),
+                        .map(|a| norm(format!("base_{quat}_{a}"))),
                 );
                 out.extend(joints.iter().map(|j| norm(format!("q_{j}"))));
                 twist(&mut out);
                 out.extend(joints.iter().map(|j| norm(format!("dq_{j}"))));
                 for f in &self.spec.feet {
-                    out.extend(XYZ.iter().map(|a| norm(format!("foot_{f}_w_{a}"))));
+                    out.extend(XYZ.iter().map(|a| norm(format!("foot_{f}_{feet}_{a}"))));
                 }
                 out.extend(
                     self.spec

@@ -147,8 +147,14 @@ impl DatasetWriter {
         s.q.iter().for_each(|&v| put(v));
         s.dq.iter().for_each(|&v| put(v));
         s.feet_b.iter().flatten().for_each(|&v| put(v));
+        if self.schema.state_layout() == StateLayout::BoltHeading {
+            s.base_tilt.iter().for_each(|&v| put(v));
+            s.feet_h.iter().flatten().for_each(|&v| put(v));
+        }
         if self.schema.state_layout() == StateLayout::BoltUpstream {
             s.feet_w.iter().flatten().for_each(|&v| put(v));
+        }
+        if self.schema.state_layout().is_bolt() {
             s.plan_contact
                 .iter()
                 .for_each(|&c| put(if c { 1.0 } else { 0.0 }));

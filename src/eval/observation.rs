@@ -10,14 +10,17 @@ use crate::robot::StateLayout;
 pub fn state_width(layout: StateLayout, n_joints: usize, n_feet: usize) -> usize {
     match layout {
         StateLayout::Generic => 3 + n_joints + 3 + 3 + n_joints + 3 * n_feet,
-        StateLayout::BoltUpstream => 1 + 4 + n_joints + 3 + 3 + n_joints + 3 * n_feet + n_feet,
+        StateLayout::BoltUpstream | StateLayout::BoltHeading => {
+            1 + 4 + n_joints + 3 + 3 + n_joints + 3 * n_feet + n_feet
+        }
     }
 }
 
 /// Writes the state features of `layout` (the order of `policy_state_features`) into `out`:
 /// generic = gravity in base, joint angles, base linear and angular velocity in base, joint
 /// rates, feet in base; bolt_upstream = base height, base quaternion (xyzw), joint angles, base
-/// twist in base, joint rates, feet − base in world axes, planned contact (0/1).
+/// twist in base, joint rates, feet − base in world axes, planned contact (0/1); bolt_heading
+/// = the same with the base tilt for the quaternion and feet − base in the heading frame.
 pub fn write_state_features(layout: StateLayout, s: &SampleState, out: &mut [f64]) {
     let mut i = 0;
     let mut put = |x: f64| {
@@ -33,14 +36,17 @@ pub fn write_state_features(layout: StateLayout, s: &SampleState, out: &mut [f64
             s.dq.iter().for_each(|&x| put(x));
             s.feet_b.iter().flatten().for_each(|&x| put(x));
         }
-        StateLayout::BoltUpstream => {
+        StateLayout::BoltUpstream | StateLayout::BoltHeading => {
+            let heading = layout == StateLayout::BoltHeading;
             put(s.base_z);
-            s.base_quat.iter().for_each(|&x| put(x));
+            let quat = if heading { &s.base_tilt } else { &s.base_quat };
+            quat.iter().for_each(|&x| put(x));
             s.q.iter().for_each(|&x| put(x));
             s.base_lin_vel_b.iter().for_each(|&x| put(x));
             s.base_ang_vel_b.iter().for_each(|&x| put(x));
             s.dq.iter().for_each(|&x| put(x));
-            s.feet_w.iter().flatten().for_each(|&x| put(x));
+            let feet = if heading { &s.feet_h } else { &s.feet_w };
+            feet.iter().flatten().for_each(|&x| put(x));
             s.plan_contact
                 .iter()
                 .for_each(|&c| put(if c { 1.0 } else { 0.0 }));

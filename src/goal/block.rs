@@ -24,6 +24,9 @@ pub enum GoalBlock {
     /// The biped contact goal (reactive_planners_ccbc): the earliest upcoming touchdown of any
     /// foot, its target relative to the base in world axes (3), and the time to it (1).
     NextTouchdown,
+    /// [`GoalBlock::NextTouchdown`] in the base's heading frame (world axes turned by the
+    /// base yaw): the same target for every heading the robot faces.
+    NextTouchdownHeading,
 }
 
 /// Switches per foot the next-touchdown block reads: a foot in stance lifts off before it
@@ -51,7 +54,7 @@ pub struct Feature {
 
 impl GoalBlock {
     /// Parses a block name as written in `[goals]` (`contact`, `velocity`, `gait`, `phase`,
-    /// `phase_cycle`, `next_touchdown`).
+    /// `phase_cycle`, `next_touchdown`, `next_touchdown_heading`).
     pub fn parse(name: &str, contact_horizon: usize) -> Option<Self> {
         match name {
             "contact" => Some(GoalBlock::Contact {
@@ -62,6 +65,7 @@ impl GoalBlock {
             "phase" => Some(GoalBlock::Phase),
             "phase_cycle" => Some(GoalBlock::PhaseCycle),
             "next_touchdown" => Some(GoalBlock::NextTouchdown),
+            "next_touchdown_heading" => Some(GoalBlock::NextTouchdownHeading),
             _ => None,
         }
     }
@@ -72,7 +76,9 @@ impl GoalBlock {
             .iter()
             .map(|b| match b {
                 GoalBlock::Contact { horizon } => *horizon,
-                GoalBlock::NextTouchdown => NEXT_TOUCHDOWN_SWITCHES,
+                GoalBlock::NextTouchdown | GoalBlock::NextTouchdownHeading => {
+                    NEXT_TOUCHDOWN_SWITCHES
+                }
                 _ => 0,
             })
             .max()
@@ -88,6 +94,7 @@ impl GoalBlock {
             GoalBlock::Phase => "phase",
             GoalBlock::PhaseCycle => "phase_cycle",
             GoalBlock::NextTouchdown => "next_touchdown",
+            GoalBlock::NextTouchdownHeading => "next_touchdown_heading",
         }
     }
 
@@ -134,6 +141,15 @@ impl GoalBlock {
                     .map(|a| norm(format!("goal_next_touchdown_w_{a}")))
                     .collect();
                 out.push(norm("goal_next_touchdown_time".to_string()));
+                out
+            }
+            GoalBlock::NextTouchdownHeading => {
+                let mut out: Vec<Feature> = ["x", "y", "z"]
+                    .iter()
+                    .map(|a| norm(format!("goal_next_touchdown_h_{a}")))
+                    .collect();
+                // Its own name: a dataset may store both blocks, and column names are unique.
+                out.push(norm("goal_next_touchdown_h_time".to_string()));
                 out
             }
         }

@@ -1,6 +1,7 @@
 //! Writing goal blocks into a feature vector, allocation-free (used per control tick).
 
 use super::block::GoalBlock;
+use super::heading::to_heading;
 use super::inputs::{next_touchdown, target_world_aligned, GoalInputs};
 use super::GoalError;
 
@@ -12,7 +13,7 @@ pub fn block_width(block: &GoalBlock, n_feet: usize, n_gaits: usize) -> usize {
         GoalBlock::Gait => n_gaits,
         GoalBlock::Phase => 1,
         GoalBlock::PhaseCycle => 2,
-        GoalBlock::NextTouchdown => 4,
+        GoalBlock::NextTouchdown | GoalBlock::NextTouchdownHeading => 4,
     }
 }
 
@@ -65,11 +66,17 @@ pub fn write_blocks(
                 dst[0] = s;
                 dst[1] = c;
             }
-            GoalBlock::NextTouchdown => {
+            GoalBlock::NextTouchdown | GoalBlock::NextTouchdownHeading => {
                 let (_, s) = next_touchdown(inputs.switches).ok_or(GoalError::NoTouchdown {
                     have: inputs.switches.iter().map(Vec::len).max().unwrap_or(0),
                 })?;
-                dst[..3].copy_from_slice(&target_world_aligned(s, &inputs.base_orientation));
+                let w = target_world_aligned(s, &inputs.base_orientation);
+                if *block == GoalBlock::NextTouchdownHeading {
+                    let h = to_heading(&inputs.base_orientation, &w.into());
+                    dst[..3].copy_from_slice(&h);
+                } else {
+                    dst[..3].copy_from_slice(&w);
+                }
                 dst[3] = s.time_to_switch.max(0.0);
             }
         }

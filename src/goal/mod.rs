@@ -1,15 +1,17 @@
 //! Goal representations as composable feature blocks (`contact`, `velocity`, `gait`, `phase`,
-//! `next_touchdown`).
+//! `next_touchdown`, `next_touchdown_heading`).
 //!
 //! A policy's goal is a list of blocks; the paper's four policies are presets ([`preset`]).
 //! The dataset stores every block's columns so one dataset serves every representation.
 
 mod block;
 mod features;
+mod heading;
 mod inputs;
 
 pub use block::{preset, Feature, FeatureScaling, GoalBlock, NEXT_TOUCHDOWN_SWITCHES};
 pub use features::{block_width, write_blocks};
+pub use heading::{heading_rotation, tilt_quaternion, to_heading};
 pub use inputs::{next_touchdown, planned_contact, target_world_aligned, FootSwitch, GoalInputs};
 
 /// Errors building goal features.

@@ -38,6 +38,10 @@ pub enum StateLayout {
     /// reactive_planners_ccbc's Bolt state (31): base height, base quaternion, joint angles,
     /// base twist in base, joint rates, feet − base in world axes, planned contact per foot.
     BoltUpstream,
+    /// [`StateLayout::BoltUpstream`] made yaw-invariant (31): base height, the base's tilt
+    /// (orientation relative to its heading frame), joint angles, base twist in base, joint
+    /// rates, feet − base in the heading frame, planned contact per foot.
+    BoltHeading,
 }
 
 impl StateLayout {
@@ -46,6 +50,7 @@ impl StateLayout {
         match self {
             StateLayout::Generic => "generic",
             StateLayout::BoltUpstream => "bolt_upstream",
+            StateLayout::BoltHeading => "bolt_heading",
         }
     }
 
@@ -54,8 +59,18 @@ impl StateLayout {
         match name {
             "generic" => Some(StateLayout::Generic),
             "bolt_upstream" => Some(StateLayout::BoltUpstream),
+            "bolt_heading" => Some(StateLayout::BoltHeading),
             _ => None,
         }
+    }
+
+    /// Every layout's name, for error messages.
+    pub const NAMES: [&'static str; 3] = ["generic", "bolt_upstream", "bolt_heading"];
+
+    /// Whether the layout carries the planned contact flags and feet in world-like axes
+    /// (the reactive_planners_ccbc family).
+    pub fn is_bolt(&self) -> bool {
+        matches!(self, StateLayout::BoltUpstream | StateLayout::BoltHeading)
     }
 
     /// Whether this is the default layout (kept out of serialized sidecars, so generic

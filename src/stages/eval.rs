@@ -3,7 +3,7 @@
 //!
 //! Output: `episodes.parquet`/`.csv` (columns in docs/report.md) and `eval.json`.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
 
 use rayon::prelude::*;
@@ -23,7 +23,7 @@ use crate::sim::{
 
 use super::collect::{dataset_gaits, dataset_schema};
 use super::policy_io::goal_blocks;
-use super::robot_inputs::{load_robot, robot_dir};
+use super::robot_inputs::{load_robot, RobotSource};
 use super::table::{Table, Values};
 use super::train::POLICY_DIR;
 
@@ -42,7 +42,7 @@ enum Driver {
 /// One grid evaluated with one controller.
 pub struct EvalStage {
     params: serde_json::Value,
-    robot_dir: PathBuf,
+    robot: RobotSource,
     grid: EvalGrid,
     expert: ExpertSection,
     gaits: Vec<String>,
@@ -63,18 +63,24 @@ impl EvalStage {
         params["eval"] = json!({ grid.name.clone(): serde_json::to_value(grid)? });
         params["rollout"] =
             json!({ "vx": cfg.rollout.vx, "vy": cfg.rollout.vy, "gaits": cfg.rollout.gaits });
-        let dir = robot_dir(resolved);
         // Every file the robot loader reads (URDF included) is part of the key: v̄_expert and
         // every policy episode depend on them as much as the data does.
         let (_, robot_files) = load_robot(resolved)?;
         params["robot_files"] = robot_files;
+        if let Driver::Expert = driver {
+            // The expert does not observe through the policy's features: an observation
+            // ablation shares the expert reference with the experiment it varies.
+            if let Some(robot) = params["robot"].as_object_mut() {
+                robot.remove("observation");
+            }
+        }
         if let Driver::Policy { name, action, .. } = &driver {
             params["policy"] = json!(name);
             params["network"] = json!({ "action": action });
         }
         Ok(Self {
             params,
-            robot_dir: dir,
+            robot: RobotSource::of(resolved),
             grid: grid.clone(),
             expert: cfg.expert.clone(),
             gaits: dataset_gaits(&cfg.rollout),
@@ -199,7 +205,7 @@ impl Stage for EvalStage {
     }
 
     fn run(&self, ctx: &StageContext<'_>, out: &Path) -> Result<Summary, StageError> {
-        let desc = Arc::new(RobotDescription::load(&self.robot_dir)?);
+        let desc = Arc::new(self.robot.load()?);
         let base = desc
             .model
             .links()

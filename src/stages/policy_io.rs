@@ -22,6 +22,7 @@ pub fn goal_blocks(spec: &GoalSpec) -> Vec<GoalBlock> {
             ConfigBlock::Phase => GoalBlock::Phase,
             ConfigBlock::PhaseCycle => GoalBlock::PhaseCycle,
             ConfigBlock::NextTouchdown => GoalBlock::NextTouchdown,
+            ConfigBlock::NextTouchdownHeading => GoalBlock::NextTouchdownHeading,
         })
         .collect()
 }

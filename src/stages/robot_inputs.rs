@@ -5,10 +5,49 @@ use std::path::PathBuf;
 
 use serde_json::json;
 
+use crate::config::schema::Observation;
 use crate::config::Resolved;
 use crate::engine::key::file_digest;
 use crate::engine::stage::StageError;
-use crate::robot::RobotDescription;
+use crate::robot::{RobotDescription, RobotError, StateLayout};
+
+/// Where a stage's robot comes from: its folder and the experiment's `[robot] observation`
+/// override, applied every time the robot is loaded (at plan time and in the stage).
+#[derive(Debug, Clone)]
+pub struct RobotSource {
+    /// The robot folder.
+    pub dir: PathBuf,
+    /// The state layout in place of robot.toml's, when the experiment sets one.
+    pub observation: Option<StateLayout>,
+}
+
+impl RobotSource {
+    /// The experiment's robot.
+    pub fn of(resolved: &Resolved) -> Self {
+        Self {
+            dir: robot_dir(resolved),
+            observation: resolved.config.robot.observation.map(state_layout),
+        }
+    }
+
+    /// Loads the description with the override applied.
+    pub fn load(&self) -> Result<RobotDescription, RobotError> {
+        let mut desc = RobotDescription::load(&self.dir)?;
+        if let Some(layout) = self.observation {
+            desc.observation = layout;
+        }
+        Ok(desc)
+    }
+}
+
+/// The robot layer's layout for a config `observation`.
+pub fn state_layout(o: Observation) -> StateLayout {
+    match o {
+        Observation::Generic => StateLayout::Generic,
+        Observation::BoltUpstream => StateLayout::BoltUpstream,
+        Observation::BoltHeading => StateLayout::BoltHeading,
+    }
+}
 
 /// The robot folder an experiment names (`[robot] dir`, else `robots/<name>`).
 pub fn robot_dir(resolved: &Resolved) -> PathBuf {
@@ -25,13 +64,14 @@ pub fn robot_dir(resolved: &Resolved) -> PathBuf {
 pub fn load_robot(
     resolved: &Resolved,
 ) -> Result<(RobotDescription, serde_json::Value), StageError> {
-    let dir = robot_dir(resolved);
+    let source = RobotSource::of(resolved);
+    let dir = &source.dir;
     let key = if resolved.config.robot.dir.is_some() {
         "robot.dir"
     } else {
         "robot.name"
     };
-    let desc = RobotDescription::load(&dir).map_err(|e| {
+    let desc = source.load().map_err(|e| {
         format!(
             "{key} (set at {}) names robot folder {}: {e}",
             resolved.provenance.get(key),

@@ -10,7 +10,7 @@ mod rollout;
 pub mod segments;
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
 
 use rayon::prelude::*;
@@ -22,7 +22,7 @@ use crate::dataset::{foot_labels, DatasetSchema, DatasetWriter, PdGains, SchemaS
 use crate::engine::stage::{Stage, StageContext, StageError, StageInstance, Summary};
 use crate::goal::GoalBlock;
 use crate::robot::RobotDescription;
-use crate::stages::robot_inputs::{load_robot, robot_dir};
+use crate::stages::robot_inputs::{load_robot, RobotSource};
 
 use rollout::{run_rollout, RolloutContext};
 
@@ -41,7 +41,7 @@ pub const DATASET_DIR: &str = "dataset";
 /// The collect stage of one experiment.
 pub struct CollectStage {
     params: serde_json::Value,
-    robot_dir: PathBuf,
+    robot: RobotSource,
     expert: ExpertSection,
     rollout: RolloutSection,
     gaits: Vec<String>,
@@ -56,7 +56,6 @@ pub fn dataset_gaits(rollout: &RolloutSection) -> Vec<String> {
 impl CollectStage {
     /// The stage for a resolved experiment.
     pub fn from_resolved(resolved: &Resolved) -> Result<Self, StageError> {
-        let robot_dir = robot_dir(resolved);
         let mut params = resolved.subset(&["robot", "expert", "rollout"]);
         // Robot files live outside src/: their content is part of the key.
         let (_, robot_files) = load_robot(resolved)?;
@@ -76,7 +75,7 @@ impl CollectStage {
         }
         Ok(Self {
             params,
-            robot_dir,
+            robot: RobotSource::of(resolved),
             expert: cfg.expert.clone(),
             rollout: cfg.rollout.clone(),
             gaits: dataset_gaits(&cfg.rollout),
@@ -87,7 +86,7 @@ impl CollectStage {
 
 /// Goal blocks a dataset stores only when the experiment's `[goals]` declares them, in
 /// storage order; every other block is stored by every dataset.
-const OPTIONAL_BLOCKS: [GoalBlock; 1] = [GoalBlock::NextTouchdown];
+const OPTIONAL_BLOCKS: [GoalBlock; 2] = [GoalBlock::NextTouchdown, GoalBlock::NextTouchdownHeading];
 
 /// The optional blocks among `blocks`, in storage order.
 pub fn optional_blocks(blocks: &[GoalBlock]) -> Vec<GoalBlock> {
@@ -149,7 +148,7 @@ impl Stage for CollectStage {
     }
 
     fn run(&self, ctx: &StageContext<'_>, out: &Path) -> Result<Summary, StageError> {
-        let desc = Arc::new(RobotDescription::load(&self.robot_dir)?);
+        let desc = Arc::new(self.robot.load()?);
         let schema = Arc::new(dataset_schema(&desc, &self.gaits, &self.extra_blocks)?);
         let rctx = RolloutContext {
             desc,

@@ -7,6 +7,7 @@ use crate::config::schema::Sweep;
 
 use super::bootstrap::{LEVEL, RESAMPLES};
 use super::claims::{ClaimCheck, ClaimsReport};
+use super::falls::{FallRow, SHORT_HORIZON_S};
 use super::figures::{FigureKind, Figures};
 use super::params::ReportParams;
 use super::policies::PolicyCatalog;
@@ -27,6 +28,8 @@ pub struct ReportContent<'a> {
     pub claims: &'a ClaimsReport,
     /// Training runs.
     pub runs: &'a [TrainingRun],
+    /// Survival at both horizons and termination reasons per (grid, policy).
+    pub falls: &'a [FallRow],
     /// Total episodes.
     pub n_episodes: usize,
 }
@@ -85,6 +88,7 @@ pub fn render_markdown(c: &ReportContent<'_>) -> String {
     }
     configuration(&mut md, c);
     results(&mut md, c);
+    falls(&mut md, c);
     figures(&mut md, c);
     claims(&mut md, c);
     training(&mut md, c);
@@ -253,6 +257,61 @@ fn results(md: &mut String, c: &ReportContent<'_>) {
         }
         let _ = writeln!(md);
     }
+}
+
+fn falls(md: &mut String, c: &ReportContent<'_>) {
+    if c.falls.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "## How episodes end
+"
+    );
+    let mut reasons: Vec<&str> = c
+        .falls
+        .iter()
+        .flat_map(|r| r.reasons.keys().map(String::as_str))
+        .collect();
+    reasons.sort_unstable();
+    reasons.dedup();
+    let _ = writeln!(
+        md,
+        "Per grid and policy over every command, gait and seed: survival at {SHORT_HORIZON_S:.0} s          (reactive_planners_ccbc's episode length) and at T_max (brackets: {:.0} % intervals as          above), and the episodes that ended by each termination reason.\n",
+        100.0 * LEVEL
+    );
+    let mut head = format!(
+        "| grid | policy | episodes | survival {SHORT_HORIZON_S:.0} s [%] | survival T_max [%] |"
+    );
+    let mut rule = String::from("|---|---|---|---|---|");
+    for r in &reasons {
+        head.push_str(&format!(" {} |", cell(r)));
+        rule.push_str("---|");
+    }
+    let _ = writeln!(md, "{head}\n{rule}");
+    let mut grids: Vec<&str> = c.falls.iter().map(|r| r.grid.as_str()).collect();
+    grids.dedup();
+    for grid in grids {
+        let rows: Vec<&FallRow> = c.falls.iter().filter(|r| r.grid == grid).collect();
+        for policy in c.catalog.ordered(rows.iter().map(|r| r.policy.as_str())) {
+            for r in rows.iter().filter(|r| r.policy == policy) {
+                let (s, f) = (r.short, r.full);
+                let mut line = format!(
+                    "| {} | {} | {} | {} | {} |",
+                    cell(grid),
+                    cell(&c.catalog.style(&r.policy).label),
+                    r.n_episodes,
+                    with_interval(s.0, s.1, s.2, 100.0, 1),
+                    with_interval(f.0, f.1, f.2, 100.0, 1),
+                );
+                for reason in &reasons {
+                    line.push_str(&format!(" {} |", r.reasons.get(*reason).unwrap_or(&0)));
+                }
+                let _ = writeln!(md, "{line}");
+            }
+        }
+    }
+    let _ = writeln!(md);
 }
 
 fn figures(md: &mut String, c: &ReportContent<'_>) {

@@ -15,6 +15,7 @@ pub mod claims;
 pub mod columns;
 pub mod episodes;
 pub mod error;
+pub mod falls;
 pub mod figures;
 pub mod lateral;
 pub mod markdown;
@@ -108,6 +109,7 @@ pub fn render_report_detailed(
         figures: &figures,
         claims: &claims,
         runs: &runs,
+        falls: &falls::falls(&episodes),
         n_episodes: episodes.len(),
     });
     let report = out.join(REPORT_FILE);

@@ -36,8 +36,10 @@ pub fn blocks_label(spec: &GoalSpec) -> String {
         .filter(|b| !(implicit_phase && is_phase(b)))
         .map(|b| match b {
             // Both contact goals are the paper's Con.: the quadruped's per-foot switches and
-            // the biped's next touchdown.
-            GoalBlock::Contact | GoalBlock::NextTouchdown => "Con.",
+            // the biped's next touchdown (in either frame).
+            GoalBlock::Contact | GoalBlock::NextTouchdown | GoalBlock::NextTouchdownHeading => {
+                "Con."
+            }
             GoalBlock::Velocity => "Vel.",
             GoalBlock::Gait => "Gait",
             GoalBlock::Phase => "Phase",
@@ -57,15 +59,15 @@ fn is_phase(b: &GoalBlock) -> bool {
 }
 
 /// Whether `spec` has exactly the blocks of `want` (any order), `phase` aside: the paper's
-/// velocity-conditioned representations carry the phase with them. `next_touchdown` counts as
-/// `contact` (the biped's form of the contact goal).
+/// velocity-conditioned representations carry the phase with them. `next_touchdown` (either
+/// frame) counts as `contact` (the biped's form of the contact goal).
 pub fn has_blocks(spec: &[GoalBlock], want: &[GoalBlock]) -> bool {
     let strip = |v: &[GoalBlock]| -> Vec<GoalBlock> {
         v.iter()
             .copied()
             .filter(|b| !is_phase(b) || v.len() == 1)
             .map(|b| match b {
-                GoalBlock::NextTouchdown => GoalBlock::Contact,
+                GoalBlock::NextTouchdown | GoalBlock::NextTouchdownHeading => GoalBlock::Contact,
                 b => b,
             })
             .collect()
