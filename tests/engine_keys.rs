@@ -102,10 +102,25 @@ fn a_source_edit_rekeys_exactly_the_stages_whose_code_reaches_it() {
     let base = CodeInputs::from_sources(&src, &lock(), RUSTC);
     let g0 = graph(&[], &base);
 
+    // Comments and layout are not code: a doc edit and a re-wrap of a file every stage
+    // reaches rekey nothing.
+    let mut edited = src.clone();
+    let shared = edited.get_mut("config/schema.rs").unwrap();
+    *shared = shared
+        .replacen("impl ", "/// A doc edit.\nimpl ", 1)
+        .replace(";\n", ";  \n\n")
+        .replace("(&self", "(\n        &self");
+    let quiet = graph(&[], &CodeInputs::from_sources(&edited, &lock(), RUSTC));
+    assert!(
+        changed(&g0, &quiet).is_empty(),
+        "{:?}",
+        changed(&g0, &quiet)
+    );
+
     // eval expands its grids with config/schema.rs (EvalGrid, Sweep::values).
     let mut edited = src.clone();
     let schema = edited.get_mut("config/schema.rs").unwrap();
-    *schema = schema.replacen("impl ", "// edited\nimpl ", 1);
+    *schema = schema.replacen("impl ", "const EDITED: u8 = 1;\nimpl ", 1);
     let g1 = graph(&[], &CodeInputs::from_sources(&edited, &lock(), RUSTC));
     let moved = changed(&g0, &g1);
     for id in ids(&g0, "eval") {
@@ -118,7 +133,7 @@ fn a_source_edit_rekeys_exactly_the_stages_whose_code_reaches_it() {
     // Figures are drawn only by plot: an edit under src/plot/ rekeys plot and nothing else.
     let mut edited = src.clone();
     let heatmap = edited.get_mut("plot/heatmap.rs").unwrap();
-    heatmap.push_str("\n// edited\n");
+    heatmap.push_str("\nconst EDITED: u8 = 1;\n");
     let g2 = graph(&[], &CodeInputs::from_sources(&edited, &lock(), RUSTC));
     let moved = changed(&g0, &g2);
     let g = base.graph();

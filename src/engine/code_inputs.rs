@@ -8,6 +8,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::sync::{Mutex, OnceLock};
 
 use super::cargo_lock::LockFile;
+use super::code_text::normalized;
 use super::source_graph::SourceGraph;
 
 mod embedded {
@@ -31,7 +32,8 @@ pub struct CodeInputs {
 /// The code inputs of one stage.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct StageCode {
-    /// Source file (relative to `src/`) -> content fingerprint, for every file reached.
+    /// Source file (relative to `src/`) -> fingerprint of its code (comments and layout
+    /// aside, `engine::code_text`), for every file reached.
     pub files: BTreeMap<String, String>,
     /// Crate -> locked version, for every crate those files link, transitively.
     pub dependencies: BTreeMap<String, String>,
@@ -60,7 +62,7 @@ impl CodeInputs {
             .map(|(p, t)| {
                 (
                     p.clone(),
-                    blake3::hash(t.as_bytes()).to_hex()[..32].to_string(),
+                    blake3::hash(normalized(t).as_bytes()).to_hex()[..32].to_string(),
                 )
             })
             .collect();

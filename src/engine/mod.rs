@@ -17,6 +17,7 @@
 
 pub mod cargo_lock;
 pub mod code_inputs;
+pub mod code_text;
 pub mod diff;
 pub mod error;
 pub mod executor;

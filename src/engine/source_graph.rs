@@ -411,7 +411,7 @@ fn tokenize(text: &str) -> Vec<Tok> {
     out
 }
 
-fn skip_string(c: &[char], mut i: usize) -> usize {
+pub(super) fn skip_string(c: &[char], mut i: usize) -> usize {
     while i < c.len() {
         match c[i] {
             '\\' => i += 2,
@@ -423,7 +423,7 @@ fn skip_string(c: &[char], mut i: usize) -> usize {
 }
 
 /// For `r"`, `r#"`, `br#"`: the index after the opening quote and the number of `#`.
-fn raw_string_start(c: &[char], i: usize) -> Option<(usize, usize)> {
+pub(super) fn raw_string_start(c: &[char], i: usize) -> Option<(usize, usize)> {
     let mut j = i;
     if c.get(j) == Some(&'b') {
         j += 1;
@@ -440,7 +440,7 @@ fn raw_string_start(c: &[char], i: usize) -> Option<(usize, usize)> {
     (c.get(j) == Some(&'"')).then_some((j + 1, hashes))
 }
 
-fn skip_raw_string(c: &[char], mut i: usize, hashes: usize) -> usize {
+pub(super) fn skip_raw_string(c: &[char], mut i: usize, hashes: usize) -> usize {
     while i < c.len() {
         if c[i] == '"' && (0..hashes).all(|h| c.get(i + 1 + h) == Some(&'#')) {
             return i + 1 + hashes;
