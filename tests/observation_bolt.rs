@@ -224,3 +224,57 @@ fn online_equals_row(
     }
     (ds, n)
 }
+
+/// The paper's Table I contact goal G¹ on Bolt (`contact`, horizon 1): per foot, the mode after
+/// its next switch, the target in the base frame (zeros for a lift-off) and the time to it.
+#[test]
+fn bolt_contact_goal_g1_has_the_table_i_layout() {
+    let desc = bolt();
+    let gaits = vec!["run".to_string(), "walk".to_string()];
+    let blocks = vec![GoalBlock::Contact { horizon: 1 }];
+    let schema = dataset_schema(&desc, &gaits, &blocks).unwrap();
+    let inputs = input_columns(&schema, &blocks).unwrap();
+    assert_eq!(inputs.len(), 31 + 2 * 5);
+    let goal: Vec<(&str, FeatureScaling)> =
+        inputs[31..].iter().map(|(n, s)| (n.as_str(), *s)).collect();
+    let (raw, norm) = (FeatureScaling::Raw, FeatureScaling::Normalised);
+    assert_eq!(
+        goal,
+        [
+            ("goal_contact0_FL_mode", raw),
+            ("goal_contact0_FL_target_x", norm),
+            ("goal_contact0_FL_target_y", norm),
+            ("goal_contact0_FL_target_z", norm),
+            ("goal_contact0_FL_time", norm),
+            ("goal_contact0_FR_mode", raw),
+            ("goal_contact0_FR_target_x", norm),
+            ("goal_contact0_FR_target_y", norm),
+            ("goal_contact0_FR_target_z", norm),
+            ("goal_contact0_FR_time", norm),
+        ]
+    );
+    // FL stands and lifts off in 0.1 s; FR swings and lands at its target in 0.05 s.
+    let plan = vec![
+        vec![FootSwitch {
+            in_contact_after: false,
+            target_base: [0.0; 3],
+            time_to_switch: 0.1,
+        }],
+        vec![FootSwitch {
+            in_contact_after: true,
+            target_base: [0.15, -0.1, -0.3],
+            time_to_switch: 0.05,
+        }],
+    ];
+    let inputs = GoalInputs {
+        switches: &plan,
+        command: [0.0; 3],
+        gait_index: 1,
+        n_gaits: 2,
+        phase: 0.0,
+        base_orientation: nalgebra::UnitQuaternion::identity(),
+    };
+    let mut out = vec![f64::NAN; 10];
+    gaitlab::goal::write_blocks(&blocks, &inputs, &mut out, 0).unwrap();
+    assert_eq!(out, [0.0, 0.0, 0.0, 0.0, 0.1, 1.0, 0.15, -0.1, -0.3, 0.05]);
+}
