@@ -53,10 +53,10 @@ fn main() {
     code.push_str("];\n");
     let lock = root.join("Cargo.lock");
     if lock.exists() {
-        code.push_str(&format!(
+        code.push_str(
             "/// The workspace's Cargo.lock.\npub const CARGO_LOCK: &str = \
-             include_str!(concat!(env!(\"CARGO_MANIFEST_DIR\"), \"/Cargo.lock\"));\n"
-        ));
+             include_str!(concat!(env!(\"CARGO_MANIFEST_DIR\"), \"/Cargo.lock\"));\n",
+        );
     } else {
         code.push_str(
             "/// No Cargo.lock was present at build time.\npub const CARGO_LOCK: &str = \"\";\n",

@@ -49,6 +49,43 @@ pub enum Command {
         /// Do not draw progress bars.
         #[arg(long)]
         no_progress: bool,
+        /// Where stages run: `local` (this process) or `slurm` (one `sbatch` job per stage).
+        /// Default: $GAITLAB_EXECUTOR, else the profile's `[execution] executor`, else local.
+        #[arg(long, value_enum)]
+        executor: Option<super::execution_profile::ExecutorKind>,
+        /// Execution settings file with an `[execution]` section (Slurm resources per stage
+        /// kind; docs/cluster.md). Default: $GAITLAB_PROFILE.
+        #[arg(long, value_name = "FILE")]
+        profile: Option<PathBuf>,
+        /// With the Slurm executor: return once the jobs are submitted (`status` follows them).
+        #[arg(long)]
+        detach: bool,
+    },
+    /// Run exactly one stage instance if its key is not committed (what a Slurm job runs).
+    StageRun {
+        /// Experiment file.
+        file: PathBuf,
+        #[command(flatten)]
+        overrides: Overrides,
+        /// The instance id, e.g. `train/con/seed0`.
+        #[arg(long, value_name = "ID")]
+        stage: String,
+        /// Fail unless the instance's key is this one (the key the submitter computed).
+        #[arg(long)]
+        key: Option<String>,
+        /// Recompute even if committed.
+        #[arg(long)]
+        force: bool,
+        /// Do not draw progress bars.
+        #[arg(long)]
+        no_progress: bool,
+    },
+    /// Where each stage of an experiment stands: done (committed), or its last Slurm job's state.
+    Status {
+        /// Experiment file.
+        file: PathBuf,
+        #[command(flatten)]
+        overrides: Overrides,
     },
     /// Show every stage as `cached` or `runs`, with the reason.
     Plan {

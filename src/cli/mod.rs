@@ -1,11 +1,14 @@
-//! The `gaitlab` command line (`run`, `plan`, `diff`, `why`, `show`, `gc`); `cargo xtask` forwards
-//! to the same entry point.
+//! The `gaitlab` command line (`run`, `stage-run`, `status`, `plan`, `diff`, `why`, `show`,
+//! `gc`); `cargo xtask` forwards to the same entry point.
 
 pub mod args;
 mod controllers;
 mod episode_cmd;
+pub mod execution_profile;
 pub mod pipeline;
 mod robot_cmd;
+mod slurm_cmd;
+mod stage_run_cmd;
 mod trained_policy;
 
 use std::ffi::OsString;
@@ -48,6 +51,45 @@ pub enum CliError {
     /// A bad command-line value (the message names the flag).
     #[error("{0}")]
     Input(String),
+    /// The Slurm executor.
+    #[error("{0}")]
+    Slurm(#[from] engine::slurm::SlurmError),
+    /// The execution settings file.
+    #[error("execution settings `{}`: {message}", path.display())]
+    Profile {
+        /// The file.
+        path: std::path::PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// `stage-run --stage` named no instance of the experiment.
+    #[error("`{}` has no stage instance `{instance}`; instances: {available}", file.display())]
+    UnknownInstance {
+        /// Experiment file.
+        file: std::path::PathBuf,
+        /// The id given.
+        instance: String,
+        /// The experiment's instance ids.
+        available: String,
+    },
+    /// `stage-run --key` differs from the key computed now.
+    #[error("stage `{instance}` of `{}`: submitted for key {expected}, but this binary and configuration give key {got} (code or configuration changed after submission; submit again)", file.display())]
+    StaleKey {
+        /// Experiment file.
+        file: std::path::PathBuf,
+        /// Instance id.
+        instance: String,
+        /// The key the job was submitted for.
+        expected: String,
+        /// The key computed now.
+        got: String,
+    },
+    /// SIGINT or SIGTERM stopped a Slurm run; its unfinished jobs were cancelled.
+    #[error("interrupted: cancelled the unfinished jobs among the {submitted} this run submitted")]
+    Interrupted {
+        /// Jobs the run had submitted.
+        submitted: usize,
+    },
 }
 
 /// `gaitlab` / `cargo xtask`: runs the command in the process arguments with the registered
@@ -114,7 +156,17 @@ where
             force,
             keep_going,
             no_progress,
+            executor,
+            profile,
+            detach,
         } => {
+            let settings = execution_profile::load(profile.as_deref())?;
+            let kind = execution_profile::executor(executor, &settings)?;
+            if detach && kind != execution_profile::ExecutorKind::Slurm {
+                return Err(CliError::Input(
+                    "--detach needs the Slurm executor (--executor slurm)".into(),
+                ));
+            }
             let exp = Experiment::load(&file, &overrides.set, pipeline)?;
             let mut opts = RunOptions {
                 only,
@@ -125,6 +177,20 @@ where
             };
             if let Some(j) = jobs {
                 opts.jobs = j.max(1);
+            }
+            if kind == execution_profile::ExecutorKind::Slurm {
+                let store = Store::new(slurm_cmd::absolute(&cli.results)?);
+                let command = slurm_cmd::stage_command(store.root(), &file, &overrides.set)?;
+                let submit = engine::slurm::SubmitOptions { run: opts, detach };
+                return slurm_cmd::run_on_slurm(
+                    &exp,
+                    &store,
+                    &settings.slurm,
+                    &command,
+                    &submit,
+                    &file,
+                    out,
+                );
             }
             let report = exp.run(&store, &opts)?;
             for (id, outcome) in &report.outcomes {
@@ -144,6 +210,28 @@ where
                     failed: report.failed(),
                 });
             }
+        }
+        Command::StageRun {
+            file,
+            overrides,
+            stage,
+            key,
+            force,
+            no_progress,
+        } => {
+            let a = stage_run_cmd::StageRunArgs {
+                file: &file,
+                sets: &overrides.set,
+                stage: &stage,
+                key: key.as_deref(),
+                force,
+                progress: !no_progress,
+            };
+            stage_run_cmd::stage_run(&a, pipeline, &store, out)?;
+        }
+        Command::Status { file, overrides } => {
+            let exp = Experiment::load(&file, &overrides.set, pipeline)?;
+            slurm_cmd::status(&exp, &store, out)?;
         }
         Command::Plan {
             file,

@@ -41,6 +41,18 @@ pub enum EngineError {
         /// Instance ids, comma separated.
         available: String,
     },
+    /// `stage-run` was asked for an instance whose upstream output is not in the cache.
+    #[error(
+        "stage `{instance}` needs `{upstream}` (key {key}), which is not committed in the cache"
+    )]
+    UpstreamNotCommitted {
+        /// The instance asked for.
+        instance: String,
+        /// The missing upstream instance.
+        upstream: String,
+        /// Its expected key.
+        key: String,
+    },
     /// A file or folder of the results store.
     #[error("{action} `{}`: {source}", path.display())]
     Io {

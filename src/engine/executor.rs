@@ -149,21 +149,7 @@ pub fn run(
     let t0 = Instant::now();
     store.sweep_stale_scratch()?;
     let n = graph.nodes().len();
-    let keep = if opts.only.is_empty() {
-        vec![true; n]
-    } else {
-        let mut sel = Vec::new();
-        for s in &opts.only {
-            sel.extend(graph.select(s)?);
-        }
-        graph.with_ancestors(&sel)
-    };
-    let mut force = vec![false; n];
-    for s in &opts.force {
-        for i in graph.select(s)? {
-            force[i] = true;
-        }
-    }
+    let Selection { keep, force } = select(graph, opts)?;
 
     let bars = if opts.progress {
         MultiProgress::new()
@@ -290,16 +276,97 @@ pub fn run(
     })
 }
 
-fn record(shared: &Shared<'_>, node: &Node) -> Result<(), EngineError> {
+/// Which nodes a run covers (`--only` and their ancestors) and which it recomputes (`--force`),
+/// one flag per node in graph order.
+pub struct Selection {
+    /// Nodes the run covers.
+    pub keep: Vec<bool>,
+    /// Nodes recomputed even when cached.
+    pub force: Vec<bool>,
+}
+
+/// Resolves `--only` and `--force` selectors against the graph.
+pub fn select(graph: &Graph, opts: &RunOptions) -> Result<Selection, EngineError> {
+    let n = graph.nodes().len();
+    let keep = if opts.only.is_empty() {
+        vec![true; n]
+    } else {
+        let mut sel = Vec::new();
+        for s in &opts.only {
+            sel.extend(graph.select(s)?);
+        }
+        graph.with_ancestors(&sel)
+    };
+    let mut force = vec![false; n];
+    for s in &opts.force {
+        for i in graph.select(s)? {
+            force[i] = true;
+        }
+    }
+    Ok(Selection { keep, force })
+}
+
+/// Runs exactly one instance, `id`, the way a cluster job does: a hit when its key is already
+/// committed, otherwise computed under the key's lock and committed (scratch, manifest, rename).
+/// Every upstream entry must be committed already; the view is not refreshed.
+pub fn run_one(
+    graph: &Graph,
+    store: &Store,
+    experiment: &str,
+    id: &str,
+    force: bool,
+    opts: &RunOptions,
+) -> Result<Outcome, EngineError> {
+    let node = graph.get(id).ok_or_else(|| EngineError::UnknownSelector {
+        selector: id.to_string(),
+        available: graph
+            .nodes()
+            .iter()
+            .map(Node::id)
+            .collect::<Vec<_>>()
+            .join(", "),
+    })?;
+    for &u in &node.upstream {
+        let up = &graph.nodes()[u];
+        if !store.is_committed(up.stage(), &up.key) {
+            return Err(EngineError::UpstreamNotCommitted {
+                instance: id.to_string(),
+                upstream: up.id().to_string(),
+                key: up.key.clone(),
+            });
+        }
+    }
+    let bars = if opts.progress {
+        MultiProgress::new()
+    } else {
+        MultiProgress::with_draw_target(ProgressDrawTarget::hidden())
+    };
+    let shared = Shared {
+        graph,
+        store,
+        experiment,
+        opts,
+        bars,
+        git: OnceLock::new(),
+    };
+    Ok(execute(&shared, node, force))
+}
+
+/// Writes the experiment's index record of `node` (its key and preimage at this run).
+pub fn record_index(store: &Store, experiment: &str, node: &Node) -> Result<(), EngineError> {
     index::write(
-        shared.store,
-        shared.experiment,
+        store,
+        experiment,
         &IndexRecord {
             instance: node.id().to_string(),
             key: node.key.clone(),
             preimage: node.preimage.clone(),
         },
     )
+}
+
+fn record(shared: &Shared<'_>, node: &Node) -> Result<(), EngineError> {
+    record_index(shared.store, shared.experiment, node)
 }
 
 fn execute(shared: &Shared<'_>, node: &Node, force: bool) -> Outcome {

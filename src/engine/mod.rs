@@ -29,6 +29,7 @@ pub mod pipeline;
 pub mod plan;
 pub mod provenance;
 pub mod show;
+pub mod slurm;
 pub mod source_graph;
 pub mod stage;
 pub mod store;
