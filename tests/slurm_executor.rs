@@ -97,6 +97,16 @@ impl Cluster {
             .collect()
     }
 
+    /// `scontrol show job -o ID`.
+    fn show_job(&self, job: u64) -> String {
+        let out = self
+            .command("scontrol")
+            .args(["show", "job", "-o", &job.to_string()])
+            .output()
+            .expect("scontrol");
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    }
+
     /// The id of the job running stage `instance` of the smoke experiment.
     fn job_of(&self, instance: &str) -> Option<u64> {
         let name = format!("gaitlab:smoke/{instance}");
@@ -216,8 +226,18 @@ fn smoke_through_slurm_writes_the_same_bytes_as_a_local_run() {
     let t0 = Instant::now();
     run_ok(c.gaitlab(local.path(), &["run", SMOKE, "--no-progress"]));
     let local_s = t0.elapsed().as_secs_f64();
+    // The executor and the resources come from the example profile alone.
     let t0 = Instant::now();
-    let log = run_ok(slurm_run(&c, slurm.path(), &[]));
+    let log = run_ok(c.gaitlab(
+        slurm.path(),
+        &[
+            "run",
+            SMOKE,
+            "--no-progress",
+            "--profile",
+            "docs/slurm-local.toml",
+        ],
+    ));
     let slurm_s = t0.elapsed().as_secs_f64();
     eprintln!("smoke wall time: local {local_s:.2} s, slurm {slurm_s:.2} s");
     assert!(
@@ -231,6 +251,16 @@ fn smoke_through_slurm_writes_the_same_bytes_as_a_local_run() {
     let jobs = c.jobs();
     assert_eq!(jobs.len(), SMOKE_STAGES, "{jobs:?}");
     assert!(jobs.values().all(|(s, _)| s == "COMPLETED"), "{jobs:?}");
+    let train = c.show_job(c.job_of("train/con/seed0").expect("train submitted"));
+    assert!(
+        train.contains("NumCPUs=2") && train.contains("TimeLimit=02:00:00"),
+        "[execution.slurm.train] reached sbatch: {train}"
+    );
+    let plot = c.show_job(c.job_of("plot").expect("plot submitted"));
+    assert!(
+        plot.contains("NumCPUs=1") && plot.contains("TimeLimit=00:10:00"),
+        "{plot}"
+    );
 
     let (a, b) = (
         committed_outputs(local.path()),
@@ -336,7 +366,12 @@ fn a_second_submission_of_a_finished_experiment_submits_nothing() {
     run_ok(slurm_run(&c, results.path(), &[]));
     let before = c.jobs();
     for extra in [&[][..], &["--detach"][..]] {
-        let log = run_ok(slurm_run(&c, results.path(), extra));
+        // The executor from the environment this time.
+        let mut args = vec!["run", SMOKE, "--no-progress"];
+        args.extend(extra);
+        let mut cmd = c.gaitlab(results.path(), &args);
+        cmd.env("GAITLAB_EXECUTOR", "slurm");
+        let log = run_ok(cmd);
         assert!(
             log.contains(&format!("0 job(s) submitted, {SMOKE_STAGES} cached")),
             "{log}"
