@@ -60,6 +60,10 @@ pub enum Command {
         /// With the Slurm executor: return once the jobs are submitted (`status` follows them).
         #[arg(long)]
         detach: bool,
+        /// Run every combination of these values as one DAG (`--sweep train.lr=1e-4,4e-4`;
+        /// instances with equal keys run once); views in `results/<name>~<variant>/`. Repeatable.
+        #[arg(long, value_name = "KEY=V1,V2")]
+        sweep: Vec<String>,
     },
     /// Run exactly one stage instance if its key is not committed (what a Slurm job runs).
     StageRun {
@@ -118,6 +122,9 @@ pub enum Command {
         /// Experiment files.
         #[arg(required = true)]
         files: Vec<PathBuf>,
+        /// Table the variants of a sweep of the (one) experiment file instead. Repeatable.
+        #[arg(long, value_name = "KEY=V1,V2")]
+        sweep: Vec<String>,
     },
     /// Remove cache entries no experiment file still reaches.
     Gc {

@@ -9,6 +9,8 @@ pub mod pipeline;
 mod robot_cmd;
 mod slurm_cmd;
 mod stage_run_cmd;
+pub mod sweep;
+mod sweep_cmd;
 mod trained_policy;
 
 use std::ffi::OsString;
@@ -159,6 +161,7 @@ where
             executor,
             profile,
             detach,
+            sweep,
         } => {
             let settings = execution_profile::load(profile.as_deref())?;
             let kind = execution_profile::executor(executor, &settings)?;
@@ -177,6 +180,24 @@ where
             };
             if let Some(j) = jobs {
                 opts.jobs = j.max(1);
+            }
+            if !sweep.is_empty() {
+                if kind == execution_profile::ExecutorKind::Slurm {
+                    return Err(CliError::Input(
+                        "--sweep runs on the local executor only (run each variant with \
+                         --executor slurm --set ... meanwhile)"
+                            .into(),
+                    ));
+                }
+                return sweep_cmd::run_sweep(
+                    &file,
+                    &overrides.set,
+                    &sweep,
+                    pipeline,
+                    &store,
+                    &opts,
+                    out,
+                );
             }
             if kind == execution_profile::ExecutorKind::Slurm {
                 let store = Store::new(slurm_cmd::absolute(&cli.results)?);
@@ -258,7 +279,15 @@ where
             let exp = Experiment::load(&file, &overrides.set, pipeline)?;
             write!(out, "{}", exp.why(&store, &stage)?)?;
         }
-        Command::Show { files } => {
+        Command::Show { files, sweep } if !sweep.is_empty() => {
+            let [file] = files.as_slice() else {
+                return Err(CliError::Input(
+                    "show --sweep takes exactly one experiment file".into(),
+                ));
+            };
+            sweep_cmd::show_sweep(file, &sweep, pipeline, &store, out)?;
+        }
+        Command::Show { files, .. } => {
             let exps = files
                 .iter()
                 .map(|f| Experiment::load(f, &[], pipeline))

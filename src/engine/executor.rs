@@ -30,6 +30,9 @@ pub struct RunOptions {
     pub progress: bool,
     /// Recorded in manifests.
     pub command_line: Vec<String>,
+    /// Rebuild `results/<experiment>/` after the run (a sweep refreshes one view per variant
+    /// instead).
+    pub refresh_view: bool,
 }
 
 impl Default for RunOptions {
@@ -43,6 +46,7 @@ impl Default for RunOptions {
             keep_going: false,
             progress: true,
             command_line: std::env::args().collect(),
+            refresh_view: true,
         }
     }
 }
@@ -258,7 +262,9 @@ pub fn run(
     });
     total_bar.finish_and_clear();
 
-    view::refresh(graph, store, experiment)?;
+    if opts.refresh_view {
+        view::refresh(graph, store, experiment)?;
+    }
     let outcomes = graph
         .nodes()
         .iter()

@@ -1,0 +1,184 @@
+//! `--sweep KEY=V1,V2,...` (Hydra's multirun): the cartesian product of the swept values, each
+//! combination a variant of the experiment (its own `--set` overrides), all merged into one DAG
+//! in which instances whose keys coincide across variants are one instance and run once.
+//!
+//! Each variant's view is `results/<name>~<variant>/` (e.g. `smoke~train.epochs=2`), beside
+//! the plain experiment's `results/<name>/`, which a plain run replaces whole.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use crate::engine::{Experiment, Graph, Pipeline, StageInstance};
+
+use super::CliError;
+
+/// One combination of swept values.
+pub struct Variant {
+    /// Folder-safe name, e.g. `train.lr=1e-4_network.hidden=256-256`.
+    pub name: String,
+    /// Its `--set` overrides (after the run's own).
+    pub sets: Vec<String>,
+    /// The experiment resolved with them.
+    pub experiment: Experiment,
+}
+
+impl Variant {
+    /// The experiment name its view and index use: `<name>~<variant>`.
+    pub fn view_name(&self) -> String {
+        format!("{}~{}", self.experiment.name(), self.name)
+    }
+}
+
+/// Splits `1e-4,4e-4` or `[256,256],[512,512,512]` at the commas outside brackets, braces and
+/// quotes.
+pub fn split_values(values: &str) -> Vec<String> {
+    let (mut out, mut cur, mut depth, mut quote) = (Vec::new(), String::new(), 0i32, None);
+    for c in values.chars() {
+        match (quote, c) {
+            (Some(q), _) if c == q => quote = None,
+            (Some(_), _) => {}
+            (None, '"' | '\'') => quote = Some(c),
+            (None, '[' | '{') => depth += 1,
+            (None, ']' | '}') => depth -= 1,
+            (None, ',') if depth == 0 => {
+                out.push(std::mem::take(&mut cur).trim().to_string());
+                continue;
+            }
+            _ => {}
+        }
+        cur.push(c);
+    }
+    out.push(cur.trim().to_string());
+    out
+}
+
+/// Parses one `--sweep KEY=V1,V2` into the key and its values.
+pub fn parse_sweep(arg: &str) -> Result<(String, Vec<String>), CliError> {
+    let bad =
+        |why: &str| CliError::Input(format!("--sweep `{arg}`: {why} (expected KEY=V1,V2,...)"));
+    let (key, values) = arg.split_once('=').ok_or_else(|| bad("no `=`"))?;
+    let key = key.trim();
+    if key.is_empty() {
+        return Err(bad("no key"));
+    }
+    let values = split_values(values);
+    if values.iter().any(String::is_empty) {
+        return Err(bad("an empty value"));
+    }
+    Ok((key.to_string(), values))
+}
+
+fn folder_safe(value: &str) -> String {
+    value
+        .chars()
+        .filter_map(|c| match c {
+            ',' => Some('-'),
+            c if c.is_ascii_alphanumeric() || matches!(c, '.' | '-' | '+' | '_') => Some(c),
+            _ => None,
+        })
+        .collect()
+}
+
+/// Every combination of the swept values (later `--sweep` varies fastest), each resolved with
+/// the run's own `sets` first.
+pub fn variants(
+    file: &Path,
+    sets: &[String],
+    sweeps: &[String],
+    pipeline: &Pipeline,
+) -> Result<Vec<Variant>, CliError> {
+    let axes = sweeps
+        .iter()
+        .map(|s| parse_sweep(s))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut combos: Vec<Vec<(String, String)>> = vec![Vec::new()];
+    for (key, values) in &axes {
+        combos = combos
+            .into_iter()
+            .flat_map(|c| {
+                values.iter().map(move |v| {
+                    let mut c = c.clone();
+                    c.push((key.clone(), v.clone()));
+                    c
+                })
+            })
+            .collect();
+    }
+    combos
+        .into_iter()
+        .map(|combo| {
+            let name = combo
+                .iter()
+                .map(|(k, v)| format!("{k}={}", folder_safe(v)))
+                .collect::<Vec<_>>()
+                .join("_");
+            let mut all = sets.to_vec();
+            all.extend(combo.iter().map(|(k, v)| format!("{k}={v}")));
+            let experiment = Experiment::load(file, &all, pipeline)?;
+            Ok(Variant {
+                name,
+                sets: all,
+                experiment,
+            })
+        })
+        .collect()
+}
+
+/// One graph of every variant's instances, an instance shared by all variants (same key) under
+/// its own id, others as `<variant>/<id>`; instances with equal keys appear once.
+pub fn merged_graph(variants: &[Variant]) -> Result<Graph, CliError> {
+    let mut sharing: HashMap<(&str, &str), usize> = HashMap::new();
+    for v in variants {
+        for n in v.experiment.graph.nodes() {
+            *sharing.entry((n.stage(), n.key.as_str())).or_default() += 1;
+        }
+    }
+    let mut merged_id: HashMap<(&str, &str), String> = HashMap::new();
+    let mut instances: Vec<StageInstance> = Vec::new();
+    for v in variants {
+        let nodes = v.experiment.graph.nodes();
+        for n in nodes {
+            let k = (n.stage(), n.key.as_str());
+            if merged_id.contains_key(&k) {
+                continue;
+            }
+            let id = if sharing[&k] == variants.len() {
+                n.id().to_string()
+            } else {
+                format!("{}/{}", v.name, n.id())
+            };
+            let upstream = n
+                .upstream
+                .iter()
+                .filter_map(|&u| merged_id.get(&(nodes[u].stage(), nodes[u].key.as_str())))
+                .cloned()
+                .collect();
+            instances.push(StageInstance {
+                id: id.clone(),
+                stage: n.instance.stage.clone(),
+                upstream,
+                seed: n.instance.seed,
+            });
+            merged_id.insert(k, id);
+        }
+    }
+    Ok(Graph::new(instances)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn values_split_at_top_level_commas_only() {
+        assert_eq!(split_values("1e-4,4e-4"), ["1e-4", "4e-4"]);
+        assert_eq!(
+            split_values("[256,256],[512,512,512]"),
+            ["[256,256]", "[512,512,512]"]
+        );
+        assert_eq!(split_values("\"a,b\",c"), ["\"a,b\"", "c"]);
+        assert_eq!(folder_safe("[256,256]"), "256-256");
+        assert!(parse_sweep("train.lr").is_err());
+        assert!(parse_sweep("train.lr=1,").is_err());
+    }
+}

@@ -1,0 +1,147 @@
+//! `run --sweep`: the cartesian product of swept values as one DAG in which the stages the
+//! variants share (collect, the expert evaluation) run once, each variant's view equal to a
+//! plain run with the same `--set`.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const SMOKE: &str = "experiments/smoke.toml";
+
+fn gaitlab(results: &Path, args: &[&str]) -> (String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .arg("--results")
+        .arg(results)
+        .args(args)
+        .output()
+        .expect("running gaitlab");
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    );
+    assert!(out.status.success(), "gaitlab {args:?}:\n{stdout}{stderr}");
+    (stdout, stderr)
+}
+
+fn files(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    fn walk(base: &Path, dir: &Path, out: &mut BTreeMap<PathBuf, Vec<u8>>) {
+        for e in std::fs::read_dir(dir).expect("a readable folder").flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(base, &p, out);
+            } else {
+                let rel = p.strip_prefix(base).expect("below base").to_path_buf();
+                out.insert(rel, std::fs::read(&p).expect("a readable file"));
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    walk(dir, dir, &mut out);
+    out
+}
+
+fn committed(results: &Path, stage: &str) -> usize {
+    std::fs::read_dir(results.join("cache").join(stage))
+        .map(|d| {
+            d.flatten()
+                .filter(|e| e.path().join("manifest.json").is_file())
+                .count()
+        })
+        .unwrap_or(0)
+}
+
+#[test]
+fn a_sweep_runs_its_shared_collect_once_and_each_view_matches_a_plain_run() {
+    let sweep = tempfile::tempdir().expect("temp folder");
+    let (out, err) = gaitlab(
+        sweep.path(),
+        &[
+            "run",
+            SMOKE,
+            "--no-progress",
+            "--sweep",
+            "train.epochs=2,3",
+            "--sweep",
+            "network.hidden=[16,16],[32,32]",
+        ],
+    );
+    let ran_collect = err
+        .lines()
+        .filter(|l| l.starts_with("ran    collect "))
+        .count();
+    assert_eq!(ran_collect, 1, "collect runs once:\n{err}");
+    assert_eq!(committed(sweep.path(), "collect"), 1);
+    // 4 goals × 4 variants train; the expert evaluation needs no policy and is shared too.
+    assert_eq!(committed(sweep.path(), "train"), 16);
+    assert_eq!(committed(sweep.path(), "eval"), 1 + 16);
+    assert!(
+        out.contains("(4 variants, 44 instances, 38 distinct)"),
+        "{out}"
+    );
+    for v in [
+        "train.epochs=2_network.hidden=16-16",
+        "train.epochs=3_network.hidden=32-32",
+    ] {
+        assert!(
+            sweep.path().join(format!("smoke~{v}/report.md")).is_file(),
+            "{v}"
+        );
+    }
+
+    // A variant's view is what a plain run of the same overrides writes.
+    let plain = tempfile::tempdir().expect("temp folder");
+    gaitlab(
+        plain.path(),
+        &[
+            "run",
+            SMOKE,
+            "--no-progress",
+            "--set",
+            "train.epochs=2",
+            "--set",
+            "network.hidden=[16,16]",
+        ],
+    );
+    assert_eq!(
+        files(&plain.path().join("smoke")),
+        files(
+            &sweep
+                .path()
+                .join("smoke~train.epochs=2_network.hidden=16-16")
+        ),
+    );
+
+    let (again, _) = gaitlab(
+        sweep.path(),
+        &[
+            "run",
+            SMOKE,
+            "--no-progress",
+            "--sweep",
+            "train.epochs=2,3",
+            "--sweep",
+            "network.hidden=[16,16],[32,32]",
+        ],
+    );
+    assert!(again.contains("38 cached, 0 ran"), "{again}");
+    let (table, _) = gaitlab(
+        sweep.path(),
+        &[
+            "show",
+            SMOKE,
+            "--sweep",
+            "train.epochs=2,3",
+            "--sweep",
+            "network.hidden=[16,16],[32,32]",
+        ],
+    );
+    assert!(
+        table.contains("train.epochs") && table.contains("network.hidden"),
+        "the varying parameters are the table's columns:\n{table}"
+    );
+    assert!(
+        !table.contains("train.batch_size"),
+        "fixed parameters are left out:\n{table}"
+    );
+}
