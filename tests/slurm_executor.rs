@@ -495,3 +495,44 @@ fn a_detached_run_is_followed_by_status_and_adopted_by_the_next_run() {
     let status = run_ok(c.gaitlab(results.path(), &["status", SMOKE, "--set", SLOW_COLLECT]));
     assert!(status.contains(&format!("{SMOKE_STAGES} done")), "{status}");
 }
+
+#[test]
+fn a_sweep_on_slurm_submits_shared_stages_once_and_matches_a_local_sweep() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(c) =
+        Cluster::start("a_sweep_on_slurm_submits_shared_stages_once_and_matches_a_local_sweep")
+    else {
+        return;
+    };
+    let sweep = ["--sweep", "train.epochs=2,3"];
+    let slurm = tempfile::tempdir().expect("temp folder");
+    let log = run_ok(slurm_run(&c, slurm.path(), &sweep));
+    // Two variants of 11 stages share collect and the expert evaluation.
+    let distinct = 2 * SMOKE_STAGES - 2;
+    assert!(
+        log.contains(&format!("{distinct} job(s) submitted, 0 cached")),
+        "{log}"
+    );
+    let jobs = c.jobs();
+    assert_eq!(jobs.len(), distinct, "{jobs:?}");
+    assert!(jobs.values().all(|(s, _)| s == "COMPLETED"), "{jobs:?}");
+    let collects = jobs
+        .values()
+        .filter(|(_, n)| n == "gaitlab:smoke~sweep/collect")
+        .count();
+    assert_eq!(collects, 1, "one collect job: {jobs:?}");
+
+    let local = tempfile::tempdir().expect("temp folder");
+    let mut args = vec!["run", SMOKE, "--no-progress"];
+    args.extend(sweep);
+    run_ok(c.gaitlab(local.path(), &args));
+    assert_eq!(
+        committed_outputs(local.path()),
+        committed_outputs(slurm.path())
+    );
+    for v in ["smoke~train.epochs=2", "smoke~train.epochs=3"] {
+        let view = files(&slurm.path().join(v));
+        assert!(!view.is_empty(), "{v}");
+        assert_eq!(files(&local.path().join(v)), view, "{v}");
+    }
+}

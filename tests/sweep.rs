@@ -76,7 +76,7 @@ fn a_sweep_runs_its_shared_collect_once_and_each_view_matches_a_plain_run() {
     assert_eq!(committed(sweep.path(), "train"), 16);
     assert_eq!(committed(sweep.path(), "eval"), 1 + 16);
     assert!(
-        out.contains("(4 variants, 44 instances, 38 distinct)"),
+        out.contains("sweep: 4 variants, 44 instances, 38 distinct"),
         "{out}"
     );
     for v in [

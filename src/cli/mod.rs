@@ -182,13 +182,18 @@ where
                 opts.jobs = j.max(1);
             }
             if !sweep.is_empty() {
-                if kind == execution_profile::ExecutorKind::Slurm {
-                    return Err(CliError::Input(
-                        "--sweep runs on the local executor only (run each variant with \
-                         --executor slurm --set ... meanwhile)"
-                            .into(),
-                    ));
-                }
+                let (store, on) = match kind {
+                    execution_profile::ExecutorKind::Local => {
+                        (store, sweep_cmd::SweepExecutor::Local)
+                    }
+                    execution_profile::ExecutorKind::Slurm => (
+                        Store::new(slurm_cmd::absolute(&cli.results)?),
+                        sweep_cmd::SweepExecutor::Slurm {
+                            settings: &settings.slurm,
+                            detach,
+                        },
+                    ),
+                };
                 return sweep_cmd::run_sweep(
                     &file,
                     &overrides.set,
@@ -196,6 +201,7 @@ where
                     pipeline,
                     &store,
                     &opts,
+                    on,
                     out,
                 );
             }

@@ -5,7 +5,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use crate::engine::slurm::{self, SlurmClient, SlurmSettings, StageCommand, SubmitOptions};
-use crate::engine::{Experiment, Outcome, Store};
+use crate::engine::{Experiment, Graph, Outcome, RunReport, Store};
 
 use super::CliError;
 
@@ -50,22 +50,26 @@ pub fn stage_command(
     })
 }
 
-/// Submits the experiment and (unless detached) waits, printing what a local run prints.
-pub fn run_on_slurm(
-    exp: &Experiment,
+/// Submits `graph` to Slurm (each node's job from `job_command`) and, unless detached, waits,
+/// printing each failed or skipped stage and the summary as a local run does. Returns the report,
+/// or `None` after a detached submission; an interrupted wait is an error.
+#[allow(clippy::too_many_arguments)] // the run's parts, each used once; a struct would only rename them
+pub fn submit_and_report(
+    graph: &Graph,
     store: &Store,
+    experiment: &str,
     settings: &SlurmSettings,
-    command: &StageCommand,
+    job_command: &slurm::JobCommandFor<'_>,
     opts: &SubmitOptions,
     file: &Path,
     out: &mut dyn Write,
-) -> Result<(), CliError> {
+) -> Result<Option<RunReport>, CliError> {
     let r = slurm::run(
-        &exp.graph,
+        graph,
         store,
-        exp.name(),
+        experiment,
         settings,
-        command,
+        job_command,
         opts,
         &SlurmClient,
     )?;
@@ -82,7 +86,7 @@ pub fn run_on_slurm(
             store.root().display(),
             file.display()
         )?;
-        return Ok(());
+        return Ok(None);
     }
     for (id, outcome) in &r.report.outcomes {
         match outcome {
@@ -97,15 +101,42 @@ pub fn run_on_slurm(
         r.report.summary_line(),
         r.submitted.len()
     )?;
-    writeln!(out, "view: {}", store.root().join(exp.name()).display())?;
     if r.interrupted {
         return Err(CliError::Interrupted {
             submitted: r.submitted.len(),
         });
     }
-    if r.report.failed() > 0 {
+    Ok(Some(r.report))
+}
+
+/// `run --executor slurm` of one experiment.
+pub fn run_on_slurm(
+    exp: &Experiment,
+    store: &Store,
+    settings: &SlurmSettings,
+    command: &StageCommand,
+    opts: &SubmitOptions,
+    file: &Path,
+    out: &mut dyn Write,
+) -> Result<(), CliError> {
+    let job_command = slurm::same_command(command);
+    let Some(report) = submit_and_report(
+        &exp.graph,
+        store,
+        exp.name(),
+        settings,
+        &job_command,
+        opts,
+        file,
+        out,
+    )?
+    else {
+        return Ok(());
+    };
+    writeln!(out, "view: {}", store.root().join(exp.name()).display())?;
+    if report.failed() > 0 {
         return Err(CliError::StagesFailed {
-            failed: r.report.failed(),
+            failed: report.failed(),
         });
     }
     Ok(())

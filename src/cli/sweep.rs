@@ -124,9 +124,17 @@ pub fn variants(
         .collect()
 }
 
-/// One graph of every variant's instances, an instance shared by all variants (same key) under
-/// its own id, others as `<variant>/<id>`; instances with equal keys appear once.
-pub fn merged_graph(variants: &[Variant]) -> Result<Graph, CliError> {
+/// One graph of every variant's instances and where each came from.
+pub struct Merged {
+    /// Instances shared by all variants (same key) under their own id, others as
+    /// `<variant>/<id>`; instances with equal keys appear once.
+    pub graph: Graph,
+    /// Merged id -> (index of the first variant that has it, its id in that variant).
+    pub origin: HashMap<String, (usize, String)>,
+}
+
+/// Merges the variants' graphs by key.
+pub fn merged_graph(variants: &[Variant]) -> Result<Merged, CliError> {
     let mut sharing: HashMap<(&str, &str), usize> = HashMap::new();
     for v in variants {
         for n in v.experiment.graph.nodes() {
@@ -135,7 +143,8 @@ pub fn merged_graph(variants: &[Variant]) -> Result<Graph, CliError> {
     }
     let mut merged_id: HashMap<(&str, &str), String> = HashMap::new();
     let mut instances: Vec<StageInstance> = Vec::new();
-    for v in variants {
+    let mut origin = HashMap::new();
+    for (vi, v) in variants.iter().enumerate() {
         let nodes = v.experiment.graph.nodes();
         for n in nodes {
             let k = (n.stage(), n.key.as_str());
@@ -159,10 +168,14 @@ pub fn merged_graph(variants: &[Variant]) -> Result<Graph, CliError> {
                 upstream,
                 seed: n.instance.seed,
             });
+            origin.insert(id.clone(), (vi, n.id().to_string()));
             merged_id.insert(k, id);
         }
     }
-    Ok(Graph::new(instances)?)
+    Ok(Merged {
+        graph: Graph::new(instances)?,
+        origin,
+    })
 }
 
 #[cfg(test)]

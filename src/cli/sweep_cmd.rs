@@ -5,12 +5,28 @@
 use std::io::Write;
 use std::path::Path;
 
+use crate::engine::graph::Node;
+use crate::engine::slurm::{SlurmSettings, SubmitOptions};
 use crate::engine::{executor, show, view, Outcome, Pipeline, RunOptions, Store};
 
 use super::sweep::{merged_graph, variants};
-use super::CliError;
+use super::{slurm_cmd, CliError};
+
+/// Where a sweep runs: in this process, or on Slurm (then with its settings).
+pub enum SweepExecutor<'a> {
+    /// The local executor.
+    Local,
+    /// The Slurm executor: settings, and whether to return after submitting.
+    Slurm {
+        /// `[execution.slurm]`.
+        settings: &'a SlurmSettings,
+        /// `--detach`.
+        detach: bool,
+    },
+}
 
 /// Runs every variant of the sweep as one DAG and refreshes `results/<name>~<variant>/` each.
+#[allow(clippy::too_many_arguments)] // the run's parts, each used once; a struct would only rename them
 pub fn run_sweep(
     file: &Path,
     sets: &[String],
@@ -18,34 +34,70 @@ pub fn run_sweep(
     pipeline: &Pipeline,
     store: &Store,
     opts: &RunOptions,
+    executor_kind: SweepExecutor<'_>,
     out: &mut dyn Write,
 ) -> Result<(), CliError> {
     let variants = variants(file, sets, sweeps, pipeline)?;
-    let graph = merged_graph(&variants)?;
+    let merged = merged_graph(&variants)?;
+    let graph = &merged.graph;
     let base = variants
         .first()
         .map(|v| v.experiment.name().to_string())
         .unwrap_or_default();
+    let name = format!("{base}~sweep");
     let opts = RunOptions {
         refresh_view: false,
         ..opts.clone()
     };
-    let report = executor::run(&graph, store, &format!("{base}~sweep"), &opts)?;
-    for (id, outcome) in &report.outcomes {
-        match outcome {
-            Outcome::Failed(msg) => writeln!(out, "failed  {id}: {msg}")?,
-            Outcome::Skipped(msg) => writeln!(out, "skipped {id}: {msg}")?,
-            _ => {}
+    let report = match executor_kind {
+        SweepExecutor::Local => {
+            let report = executor::run(graph, store, &name, &opts)?;
+            for (id, outcome) in &report.outcomes {
+                match outcome {
+                    Outcome::Failed(msg) => writeln!(out, "failed  {id}: {msg}")?,
+                    Outcome::Skipped(msg) => writeln!(out, "skipped {id}: {msg}")?,
+                    _ => {}
+                }
+            }
+            writeln!(out, "{}", report.summary_line())?;
+            report
         }
-    }
+        SweepExecutor::Slurm { settings, detach } => {
+            let commands = variants
+                .iter()
+                .map(|v| slurm_cmd::stage_command(store.root(), file, &v.sets))
+                .collect::<Result<Vec<_>, _>>()?;
+            let job_command = |node: &Node| match merged.origin.get(node.id()) {
+                Some((vi, id)) => (commands[*vi].clone(), id.clone()),
+                // Every merged id has an origin; the first command is a safe fallback.
+                None => (commands[0].clone(), node.id().to_string()),
+            };
+            let submit = SubmitOptions {
+                run: opts.clone(),
+                detach,
+            };
+            match slurm_cmd::submit_and_report(
+                graph,
+                store,
+                &name,
+                settings,
+                &job_command,
+                &submit,
+                file,
+                out,
+            )? {
+                Some(report) => report,
+                None => return Ok(()),
+            }
+        }
+    };
     let instances: usize = variants
         .iter()
         .map(|v| v.experiment.graph.nodes().len())
         .sum();
     writeln!(
         out,
-        "{} ({} variants, {} instances, {} distinct)",
-        report.summary_line(),
+        "sweep: {} variants, {} instances, {} distinct",
         variants.len(),
         instances,
         graph.nodes().len()

@@ -212,15 +212,25 @@ fn stage_kinds(graph: &Graph) -> Vec<&str> {
     kinds
 }
 
+/// What the job of a node runs: the command and the instance id it passes to `stage-run` (the
+/// node's own id, or, in a merged sweep graph, the id within the variant the command loads).
+pub type JobCommandFor<'a> = dyn Fn(&Node) -> (StageCommand, String) + 'a;
+
+/// Every node runs `command` under its own id.
+pub fn same_command(command: &StageCommand) -> impl Fn(&Node) -> (StageCommand, String) + '_ {
+    move |node| (command.clone(), node.id().to_string())
+}
+
 /// Submits every selected instance of `graph` that is not committed as one Slurm job running
-/// `command` on it, dependencies as `afterok`, then waits for them unless `opts.detach`.
-/// Refreshes `results/<experiment>/` once the jobs are done.
+/// `job_command(node)` on it, dependencies as `afterok`, then waits for them unless
+/// `opts.detach`. Refreshes `results/<experiment>/` once the jobs are done (unless
+/// `opts.run.refresh_view` is off).
 pub fn run(
     graph: &Graph,
     store: &Store,
     experiment: &str,
     settings: &SlurmSettings,
-    command: &StageCommand,
+    job_command: &JobCommandFor<'_>,
     opts: &SubmitOptions,
     client: &SlurmClient,
 ) -> Result<SlurmReport, SlurmError> {
@@ -314,7 +324,7 @@ pub fn run(
             client.cancel(std::slice::from_ref(&prev.job))?;
             live.remove(&prev.job);
         }
-        match submit(&run, node, experiment, settings, command, force[i]) {
+        match submit(&run, node, experiment, settings, job_command, force[i]) {
             Ok(job) => {
                 run.tracked[i] = Some(Tracked {
                     job,
@@ -479,7 +489,9 @@ pub fn run(
         }));
     }
     run.total.finish_and_clear();
-    view::refresh(graph, store, experiment)?;
+    if opts.run.refresh_view {
+        view::refresh(graph, store, experiment)?;
+    }
     Ok(report(run, t0, submitted, adopted, false, interrupted))
 }
 
@@ -497,9 +509,10 @@ fn submit(
     node: &Node,
     experiment: &str,
     settings: &SlurmSettings,
-    command: &StageCommand,
+    job_command: &JobCommandFor<'_>,
     force: bool,
 ) -> Result<SubmittedJob, SlurmError> {
+    let (command, instance) = job_command(node);
     let after: Vec<String> = node
         .upstream
         .iter()
@@ -516,7 +529,7 @@ fn submit(
     let job = run.client.submit(
         node.id(),
         &args,
-        &command.script(node.id(), &node.key, force),
+        &command.script(&instance, &node.key, force),
     )?;
     let log = PathBuf::from(pattern.display().to_string().replace("%j", &job));
     Ok(SubmittedJob {

@@ -19,6 +19,6 @@ pub mod status;
 
 pub use client::{JobId, SlurmClient};
 pub use error::SlurmError;
-pub use executor::{run, SlurmReport, SubmitOptions};
+pub use executor::{run, same_command, JobCommandFor, SlurmReport, SubmitOptions};
 pub use job_spec::StageCommand;
 pub use resources::{Resources, SlurmSettings, StageResources};
