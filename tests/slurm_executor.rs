@@ -262,6 +262,10 @@ fn smoke_through_slurm_writes_the_same_bytes_as_a_local_run() {
         "{plot}"
     );
 
+    let records = std::fs::read_dir(slurm.path().join("cache/index/smoke"))
+        .expect("the submitter wrote the index")
+        .count();
+    assert_eq!(records, SMOKE_STAGES);
     let (a, b) = (
         committed_outputs(local.path()),
         committed_outputs(slurm.path()),
@@ -521,6 +525,16 @@ fn a_sweep_on_slurm_submits_shared_stages_once_and_matches_a_local_sweep() {
         .filter(|(_, n)| n == "gaitlab:smoke~sweep/collect")
         .count();
     assert_eq!(collects, 1, "one collect job: {jobs:?}");
+    // Each variant's index is its own; the plain experiment's is untouched by the jobs.
+    let index = slurm.path().join("cache/index");
+    assert!(!index.join("smoke").exists());
+    // The index folder spells `=` as `~` (engine::index).
+    for v in ["smoke~train.epochs~2", "smoke~train.epochs~3"] {
+        let records = std::fs::read_dir(index.join(v))
+            .expect("a variant index")
+            .count();
+        assert_eq!(records, SMOKE_STAGES, "{v}");
+    }
 
     let local = tempfile::tempdir().expect("temp folder");
     let mut args = vec!["run", SMOKE, "--no-progress"];

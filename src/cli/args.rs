@@ -83,6 +83,9 @@ pub enum Command {
         /// Do not draw progress bars.
         #[arg(long)]
         no_progress: bool,
+        /// Do not write the experiment's index record (the submitter of a job writes it).
+        #[arg(long)]
+        no_index: bool,
     },
     /// Where each stage of an experiment stands: done (committed), or its last Slurm job's state.
     Status {

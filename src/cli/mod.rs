@@ -245,6 +245,7 @@ where
             key,
             force,
             no_progress,
+            no_index,
         } => {
             let a = stage_run_cmd::StageRunArgs {
                 file: &file,
@@ -253,6 +254,7 @@ where
                 key: key.as_deref(),
                 force,
                 progress: !no_progress,
+                record_index: !no_index,
             };
             stage_run_cmd::stage_run(&a, pipeline, &store, out)?;
         }

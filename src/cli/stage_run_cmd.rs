@@ -42,6 +42,8 @@ pub struct StageRunArgs<'a> {
     pub force: bool,
     /// Draw progress bars.
     pub progress: bool,
+    /// Write the experiment's index record.
+    pub record_index: bool,
 }
 
 /// Runs one instance; a failed stage is an error (non-zero exit, so `afterok` dependants stop).
@@ -79,6 +81,7 @@ pub fn stage_run(
     }
     let opts = RunOptions {
         progress: a.progress,
+        record_index: a.record_index,
         ..RunOptions::default()
     };
     let key = &node.key[..12];

@@ -33,6 +33,9 @@ pub struct RunOptions {
     /// Rebuild `results/<experiment>/` after the run (a sweep refreshes one view per variant
     /// instead).
     pub refresh_view: bool,
+    /// Write the experiment's index record of each finished instance (a Slurm job leaves that
+    /// to its submitter, which knows under which experiment or sweep variant to record it).
+    pub record_index: bool,
 }
 
 impl Default for RunOptions {
@@ -47,6 +50,7 @@ impl Default for RunOptions {
             progress: true,
             command_line: std::env::args().collect(),
             refresh_view: true,
+            record_index: true,
         }
     }
 }
@@ -372,6 +376,9 @@ pub fn record_index(store: &Store, experiment: &str, node: &Node) -> Result<(), 
 }
 
 fn record(shared: &Shared<'_>, node: &Node) -> Result<(), EngineError> {
+    if !shared.opts.record_index {
+        return Ok(());
+    }
     record_index(shared.store, shared.experiment, node)
 }
 

@@ -489,6 +489,12 @@ pub fn run(
         }));
     }
     run.total.finish_and_clear();
+    // Jobs run `stage-run --no-index`: the index is this experiment's (or sweep's) to write.
+    for (i, node) in graph.nodes().iter().enumerate() {
+        if matches!(run.outcomes[i], Some(Outcome::Ran { .. })) {
+            record_index(store, experiment, node)?;
+        }
+    }
     if opts.run.refresh_view {
         view::refresh(graph, store, experiment)?;
     }

@@ -32,6 +32,8 @@ impl StageCommand {
             instance.to_string(),
             "--key".into(),
             key.to_string(),
+            // The submitter records the index, under the experiment or sweep it runs.
+            "--no-index".into(),
         ]);
         if force {
             words.push("--force".into());
@@ -101,7 +103,8 @@ mod tests {
         assert!(
             s.contains(
                 "exec '/opt/gaitlab' '--results' '/r' 'stage-run' 'x.toml' '--set' \
-             'experiment.name='\\''a b'\\''' '--stage' 'train/con/seed0' '--key' 'abc'\n"
+             'experiment.name='\\''a b'\\''' '--stage' 'train/con/seed0' '--key' 'abc' \
+             '--no-index'\n"
             ),
             "{s}"
         );
