@@ -357,6 +357,23 @@ fn a_failing_stage_reports_its_log_and_its_dependants_are_cancelled() {
         "{:?}",
         c.jobs()
     );
+    // `status` tells the same story from the cache and the run record.
+    let status = run_ok(c.gaitlab(results.path(), &["status", SMOKE]));
+    let line = |id: &str| {
+        status
+            .lines()
+            .find(|l| l.split_whitespace().next() == Some(id))
+            .unwrap_or_else(|| panic!("no line for {id}:\n{status}"))
+            .to_string()
+    };
+    assert!(line("collect").contains("done"), "{status}");
+    assert!(line("eval/tiny/expert").contains("done"), "{status}");
+    let train = line("train/con/seed0");
+    assert!(
+        train.contains("failed") && train.contains(".log"),
+        "{train}"
+    );
+    assert!(line("plot").contains("cancelled"), "{status}");
 }
 
 #[test]
