@@ -49,6 +49,50 @@ pub enum Command {
         /// Do not draw progress bars.
         #[arg(long)]
         no_progress: bool,
+        /// Where stages run: `local` (this process) or `slurm` (one `sbatch` job per stage).
+        /// Default: $GAITLAB_EXECUTOR, else the profile's `[execution] executor`, else local.
+        #[arg(long, value_enum)]
+        executor: Option<super::execution_profile::ExecutorKind>,
+        /// Execution settings file with an `[execution]` section (Slurm resources per stage
+        /// kind; docs/cluster.md). Default: $GAITLAB_PROFILE.
+        #[arg(long, value_name = "FILE")]
+        profile: Option<PathBuf>,
+        /// With the Slurm executor: return once the jobs are submitted (`status` follows them).
+        #[arg(long)]
+        detach: bool,
+        /// Run every combination of these values as one DAG (`--sweep train.lr=1e-4,4e-4`;
+        /// instances with equal keys run once); views in `results/<name>~<variant>/`. Repeatable.
+        #[arg(long, value_name = "KEY=V1,V2")]
+        sweep: Vec<String>,
+    },
+    /// Run exactly one stage instance if its key is not committed (what a Slurm job runs).
+    StageRun {
+        /// Experiment file.
+        file: PathBuf,
+        #[command(flatten)]
+        overrides: Overrides,
+        /// The instance id, e.g. `train/con/seed0`.
+        #[arg(long, value_name = "ID")]
+        stage: String,
+        /// Fail unless the instance's key is this one (the key the submitter computed).
+        #[arg(long)]
+        key: Option<String>,
+        /// Recompute even if committed.
+        #[arg(long)]
+        force: bool,
+        /// Do not draw progress bars.
+        #[arg(long)]
+        no_progress: bool,
+        /// Do not write the experiment's index record (the submitter of a job writes it).
+        #[arg(long)]
+        no_index: bool,
+    },
+    /// Where each stage of an experiment stands: done (committed), or its last Slurm job's state.
+    Status {
+        /// Experiment file.
+        file: PathBuf,
+        #[command(flatten)]
+        overrides: Overrides,
     },
     /// Show every stage as `cached` or `runs`, with the reason.
     Plan {
@@ -81,6 +125,9 @@ pub enum Command {
         /// Experiment files.
         #[arg(required = true)]
         files: Vec<PathBuf>,
+        /// Table the variants of a sweep of the (one) experiment file instead. Repeatable.
+        #[arg(long, value_name = "KEY=V1,V2")]
+        sweep: Vec<String>,
     },
     /// Remove cache entries no experiment file still reaches.
     Gc {

@@ -30,6 +30,12 @@ pub struct RunOptions {
     pub progress: bool,
     /// Recorded in manifests.
     pub command_line: Vec<String>,
+    /// Rebuild `results/<experiment>/` after the run (a sweep refreshes one view per variant
+    /// instead).
+    pub refresh_view: bool,
+    /// Write the experiment's index record of each finished instance (a Slurm job leaves that
+    /// to its submitter, which knows under which experiment or sweep variant to record it).
+    pub record_index: bool,
 }
 
 impl Default for RunOptions {
@@ -43,6 +49,8 @@ impl Default for RunOptions {
             keep_going: false,
             progress: true,
             command_line: std::env::args().collect(),
+            refresh_view: true,
+            record_index: true,
         }
     }
 }
@@ -149,21 +157,7 @@ pub fn run(
     let t0 = Instant::now();
     store.sweep_stale_scratch()?;
     let n = graph.nodes().len();
-    let keep = if opts.only.is_empty() {
-        vec![true; n]
-    } else {
-        let mut sel = Vec::new();
-        for s in &opts.only {
-            sel.extend(graph.select(s)?);
-        }
-        graph.with_ancestors(&sel)
-    };
-    let mut force = vec![false; n];
-    for s in &opts.force {
-        for i in graph.select(s)? {
-            force[i] = true;
-        }
-    }
+    let Selection { keep, force } = select(graph, opts)?;
 
     let bars = if opts.progress {
         MultiProgress::new()
@@ -272,7 +266,9 @@ pub fn run(
     });
     total_bar.finish_and_clear();
 
-    view::refresh(graph, store, experiment)?;
+    if opts.refresh_view {
+        view::refresh(graph, store, experiment)?;
+    }
     let outcomes = graph
         .nodes()
         .iter()
@@ -290,16 +286,100 @@ pub fn run(
     })
 }
 
-fn record(shared: &Shared<'_>, node: &Node) -> Result<(), EngineError> {
+/// Which nodes a run covers (`--only` and their ancestors) and which it recomputes (`--force`),
+/// one flag per node in graph order.
+pub struct Selection {
+    /// Nodes the run covers.
+    pub keep: Vec<bool>,
+    /// Nodes recomputed even when cached.
+    pub force: Vec<bool>,
+}
+
+/// Resolves `--only` and `--force` selectors against the graph.
+pub fn select(graph: &Graph, opts: &RunOptions) -> Result<Selection, EngineError> {
+    let n = graph.nodes().len();
+    let keep = if opts.only.is_empty() {
+        vec![true; n]
+    } else {
+        let mut sel = Vec::new();
+        for s in &opts.only {
+            sel.extend(graph.select(s)?);
+        }
+        graph.with_ancestors(&sel)
+    };
+    let mut force = vec![false; n];
+    for s in &opts.force {
+        for i in graph.select(s)? {
+            force[i] = true;
+        }
+    }
+    Ok(Selection { keep, force })
+}
+
+/// Runs exactly one instance, `id`, the way a cluster job does: a hit when its key is already
+/// committed, otherwise computed under the key's lock and committed (scratch, manifest, rename).
+/// Every upstream entry must be committed already; the view is not refreshed.
+pub fn run_one(
+    graph: &Graph,
+    store: &Store,
+    experiment: &str,
+    id: &str,
+    force: bool,
+    opts: &RunOptions,
+) -> Result<Outcome, EngineError> {
+    let node = graph.get(id).ok_or_else(|| EngineError::UnknownSelector {
+        selector: id.to_string(),
+        available: graph
+            .nodes()
+            .iter()
+            .map(Node::id)
+            .collect::<Vec<_>>()
+            .join(", "),
+    })?;
+    for &u in &node.upstream {
+        let up = &graph.nodes()[u];
+        if !store.is_committed(up.stage(), &up.key) {
+            return Err(EngineError::UpstreamNotCommitted {
+                instance: id.to_string(),
+                upstream: up.id().to_string(),
+                key: up.key.clone(),
+            });
+        }
+    }
+    let bars = if opts.progress {
+        MultiProgress::new()
+    } else {
+        MultiProgress::with_draw_target(ProgressDrawTarget::hidden())
+    };
+    let shared = Shared {
+        graph,
+        store,
+        experiment,
+        opts,
+        bars,
+        git: OnceLock::new(),
+    };
+    Ok(execute(&shared, node, force))
+}
+
+/// Writes the experiment's index record of `node` (its key and preimage at this run).
+pub fn record_index(store: &Store, experiment: &str, node: &Node) -> Result<(), EngineError> {
     index::write(
-        shared.store,
-        shared.experiment,
+        store,
+        experiment,
         &IndexRecord {
             instance: node.id().to_string(),
             key: node.key.clone(),
             preimage: node.preimage.clone(),
         },
     )
+}
+
+fn record(shared: &Shared<'_>, node: &Node) -> Result<(), EngineError> {
+    if !shared.opts.record_index {
+        return Ok(());
+    }
+    record_index(shared.store, shared.experiment, node)
 }
 
 fn execute(shared: &Shared<'_>, node: &Node, force: bool) -> Outcome {
