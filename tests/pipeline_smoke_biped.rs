@@ -182,6 +182,14 @@ fn biped_smoke_runs_collect_train_eval_and_plot() {
         report.contains("con") && report.contains("vel_gait"),
         "{report}"
     );
+    // How episodes end: both horizons per policy, and one column per termination reason.
+    assert!(
+        report.contains("## How episodes end")
+            && report
+                .contains("| grid | policy | episodes | survival 2 s [%] | survival T_max [%] |")
+            && report.contains("survival at 2 s (reactive_planners_ccbc's episode length)"),
+        "{report}"
+    );
     // Fig. 5 and its table and claims.
     assert!(
         report.contains("### Grid `polar`, lateral tracking"),

@@ -377,7 +377,12 @@ impl Drawer<'_> {
             kind: FigureKind::Polar,
             grid: grid.to_string(),
             caption: format!(
-                "Grid `{grid}`, gait {gait}: per controller, one ray per commanded direction                  from the centre to the mean achieved velocity (v̄x, v̄y) (over episodes and                  seeds); green: the commanded velocity. A ray on the green one tracks the                  command; its height is the achieved lateral velocity, so rays folded onto the                  0°/180° axis mean no lateral motion. Training range vx ∈ [{}, {}], vy ∈ [{}, {}]                  m/s.",
+                "Grid `{grid}`, gait {gait}: per controller, one ray per commanded direction \
+                 from the centre to the mean achieved velocity (v̄x, v̄y) (over episodes and \
+                 seeds); green: the commanded velocity. A ray on the green one tracks the \
+                 command; its height is the achieved lateral velocity, so rays folded onto the \
+                 0°/180° axis mean no lateral motion. Training range vx ∈ [{}, {}], vy ∈ [{}, {}] \
+                 m/s.",
                 r.vx[0], r.vx[1], r.vy[0], r.vy[1]
             ),
             files: self.relative(&written),

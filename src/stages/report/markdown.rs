@@ -277,7 +277,10 @@ fn falls(md: &mut String, c: &ReportContent<'_>) {
     reasons.dedup();
     let _ = writeln!(
         md,
-        "Per grid and policy over every command, gait and seed: survival at {SHORT_HORIZON_S:.0} s          (reactive_planners_ccbc's episode length) and at T_max (brackets: {:.0} % intervals as          above), and the episodes that ended by each termination reason.\n",
+        "Per grid and policy over every command, gait and seed: survival at \
+         {SHORT_HORIZON_S:.0} s (reactive_planners_ccbc's episode length) and at T_max \
+         (brackets: {:.0} % intervals as above), and the episodes that ended by each \
+         termination reason.\n",
         100.0 * LEVEL
     );
     let mut head = format!(
