@@ -4,7 +4,7 @@
 //! while any change to code, a literal or a name still rekeys. Not normalised: import order
 //! and rustfmt's braces around match arms, which rekey as code edits do.
 
-use super::source_graph::{raw_string_start, skip_raw_string, skip_string};
+use super::source_graph::{raw_string_start, skip_block_comment, skip_raw_string, skip_string};
 
 /// `text` reduced to what the compiler reads (see the module docs).
 pub fn normalized(text: &str) -> String {
@@ -126,25 +126,6 @@ fn token_end(c: &[char], i: usize) -> usize {
         return j;
     }
     i + 1
-}
-
-fn skip_block_comment(c: &[char], mut i: usize) -> usize {
-    let mut depth = 0;
-    while i < c.len() {
-        if c[i] == '/' && c.get(i + 1) == Some(&'*') {
-            depth += 1;
-            i += 2;
-        } else if c[i] == '*' && c.get(i + 1) == Some(&'/') {
-            depth -= 1;
-            i += 2;
-            if depth == 0 {
-                break;
-            }
-        } else {
-            i += 1;
-        }
-    }
-    i
 }
 
 #[cfg(test)]
