@@ -76,7 +76,7 @@ fn a_sweep_runs_its_shared_collect_once_and_each_view_matches_a_plain_run() {
     assert_eq!(committed(sweep.path(), "train"), 16);
     assert_eq!(committed(sweep.path(), "eval"), 1 + 16);
     assert!(
-        out.contains("sweep: 4 variants, 44 instances, 38 distinct"),
+        out.contains("merged: 4 variants, 44 instances, 38 distinct"),
         "{out}"
     );
     for v in [
@@ -143,5 +143,59 @@ fn a_sweep_runs_its_shared_collect_once_and_each_view_matches_a_plain_run() {
     assert!(
         !table.contains("train.batch_size"),
         "fixed parameters are left out:\n{table}"
+    );
+}
+
+#[test]
+fn several_experiments_run_as_one_dag_sharing_their_common_stages() {
+    let results = tempfile::tempdir().expect("temp folder");
+    // An ablation of the smoke experiment: same data, another network.
+    let wide = results.path().join("smoke_wide.toml");
+    let smoke = Path::new(env!("CARGO_MANIFEST_DIR")).join(SMOKE);
+    std::fs::write(
+        &wide,
+        format!(
+            "extends = [{:?}]\n[experiment]\nname = \"smoke_wide\"\n[network]\nhidden = [24, 24]\n",
+            smoke.display().to_string()
+        ),
+    )
+    .expect("writing the ablation");
+    let wide_arg = wide.display().to_string();
+    let (out, err) = gaitlab(results.path(), &["run", SMOKE, &wide_arg, "--no-progress"]);
+    let ran = |stage: &str| {
+        err.lines()
+            .filter(|l| l.starts_with(&format!("ran    {stage}")))
+            .count()
+    };
+    assert_eq!(ran("collect "), 1, "the shared collect runs once:\n{err}");
+    assert_eq!(ran("eval/tiny/expert "), 1, "{err}");
+    assert_eq!(
+        committed(results.path(), "train"),
+        8,
+        "4 goals x 2 networks"
+    );
+    assert_eq!(committed(results.path(), "plot"), 2);
+    assert!(out.contains("merged: 2 variants"), "{out}");
+    // Each experiment's view is where a run of it alone puts it, with the same files.
+    let alone = tempfile::tempdir().expect("temp folder");
+    gaitlab(alone.path(), &["run", SMOKE, "--no-progress"]);
+    assert_eq!(
+        files(&alone.path().join("smoke")),
+        files(&results.path().join("smoke"))
+    );
+    assert!(results.path().join("smoke_wide/report.md").is_file());
+
+    // Two files naming one experiment would write one view twice: refused, naming both.
+    let out = Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .arg("--results")
+        .arg(results.path())
+        .args(["run", SMOKE, SMOKE, "--no-progress"])
+        .output()
+        .expect("running gaitlab");
+    let msg = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && msg.contains("both name experiment `smoke`"),
+        "{msg}"
     );
 }

@@ -30,8 +30,10 @@ pub struct Overrides {
 pub enum Command {
     /// Run an experiment: every stage not already cached.
     Run {
-        /// Experiment file.
-        file: PathBuf,
+        /// Experiment file; several run as one DAG (instances with equal keys run once), each
+        /// with its own view.
+        #[arg(required = true, num_args = 1..)]
+        files: Vec<PathBuf>,
         #[command(flatten)]
         overrides: Overrides,
         /// Stages run at once (default: number of CPUs).

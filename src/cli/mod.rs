@@ -151,7 +151,7 @@ where
     let store = Store::new(&cli.results);
     match cli.command {
         Command::Run {
-            file,
+            files,
             overrides,
             jobs,
             only,
@@ -170,7 +170,6 @@ where
                     "--detach needs the Slurm executor (--executor slurm)".into(),
                 ));
             }
-            let exp = Experiment::load(&file, &overrides.set, pipeline)?;
             let mut opts = RunOptions {
                 only,
                 force,
@@ -181,7 +180,8 @@ where
             if let Some(j) = jobs {
                 opts.jobs = j.max(1);
             }
-            if !sweep.is_empty() {
+            if !sweep.is_empty() || files.len() > 1 {
+                let variants = sweep::experiments(&files, &overrides.set, &sweep, pipeline)?;
                 let (store, on) = match kind {
                     execution_profile::ExecutorKind::Local => {
                         (store, sweep_cmd::SweepExecutor::Local)
@@ -194,17 +194,10 @@ where
                         },
                     ),
                 };
-                return sweep_cmd::run_sweep(
-                    &file,
-                    &overrides.set,
-                    &sweep,
-                    pipeline,
-                    &store,
-                    &opts,
-                    on,
-                    out,
-                );
+                return sweep_cmd::run_sweep(&variants, &store, &opts, on, out);
             }
+            let file = files[0].clone();
+            let exp = Experiment::load(&file, &overrides.set, pipeline)?;
             if kind == execution_profile::ExecutorKind::Slurm {
                 let store = Store::new(slurm_cmd::absolute(&cli.results)?);
                 let command = slurm_cmd::stage_command(store.root(), &file, &overrides.set)?;

@@ -6,7 +6,7 @@
 //! the plain experiment's `results/<name>/`, which a plain run replaces whole.
 
 use std::collections::HashMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use crate::engine::{Experiment, Graph, Pipeline, StageInstance};
 
@@ -14,8 +14,13 @@ use super::CliError;
 
 /// One combination of swept values.
 pub struct Variant {
-    /// Folder-safe name, e.g. `train.lr=1e-4_network.hidden=256-256`.
+    /// Folder-safe name, e.g. `train.lr=1e-4_network.hidden=256-256`, or the experiment's
+    /// name when it is one of several experiments run together.
     pub name: String,
+    /// The experiment file it was loaded from.
+    pub file: PathBuf,
+    /// Its view and index name: `<experiment>~<variant>`, or the experiment's own name.
+    pub view: String,
     /// Its `--set` overrides (after the run's own).
     pub sets: Vec<String>,
     /// The experiment resolved with them.
@@ -23,9 +28,9 @@ pub struct Variant {
 }
 
 impl Variant {
-    /// The experiment name its view and index use: `<name>~<variant>`.
+    /// The experiment name its view and index use.
     pub fn view_name(&self) -> String {
-        format!("{}~{}", self.experiment.name(), self.name)
+        self.view.clone()
     }
 }
 
@@ -116,12 +121,62 @@ pub fn variants(
             all.extend(combo.iter().map(|(k, v)| format!("{k}={v}")));
             let experiment = Experiment::load(file, &all, pipeline)?;
             Ok(Variant {
+                view: format!("{}~{name}", experiment.name()),
                 name,
+                file: file.to_path_buf(),
                 sets: all,
                 experiment,
             })
         })
         .collect()
+}
+
+/// Several experiment files run as one DAG (`run A.toml B.toml`), each swept by `sweeps`:
+/// with one file, its sweep variants; with several, each file's variants named after its
+/// experiment (`<experiment>` unswept, `<experiment>~<variant>` swept), views likewise.
+pub fn experiments(
+    files: &[PathBuf],
+    sets: &[String],
+    sweeps: &[String],
+    pipeline: &Pipeline,
+) -> Result<Vec<Variant>, CliError> {
+    if let [file] = files {
+        return variants(file, sets, sweeps, pipeline);
+    }
+    let mut out: Vec<Variant> = Vec::new();
+    for file in files {
+        let found = if sweeps.is_empty() {
+            let experiment = Experiment::load(file, sets, pipeline)?;
+            let name = experiment.name().to_string();
+            vec![Variant {
+                name: name.clone(),
+                file: file.clone(),
+                view: name,
+                sets: sets.to_vec(),
+                experiment,
+            }]
+        } else {
+            variants(file, sets, sweeps, pipeline)?
+                .into_iter()
+                .map(|v| Variant {
+                    name: v.view.clone(),
+                    ..v
+                })
+                .collect()
+        };
+        for v in found {
+            if let Some(other) = out.iter().find(|o| o.view == v.view) {
+                return Err(CliError::Input(format!(
+                    "{} and {} both name experiment `{}`: their views would overwrite each other",
+                    other.file.display(),
+                    v.file.display(),
+                    v.view
+                )));
+            }
+            out.push(v);
+        }
+    }
+    Ok(out)
 }
 
 /// One graph of every variant's instances and where each came from.

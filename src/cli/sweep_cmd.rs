@@ -9,7 +9,7 @@ use crate::engine::graph::Node;
 use crate::engine::slurm::{SlurmSettings, SubmitOptions};
 use crate::engine::{executor, show, view, Outcome, Pipeline, RunOptions, Store};
 
-use super::sweep::{merged_graph, variants};
+use super::sweep::{merged_graph, variants, Variant};
 use super::{slurm_cmd, CliError};
 
 /// Where a sweep runs: in this process, or on Slurm (then with its settings).
@@ -25,26 +25,23 @@ pub enum SweepExecutor<'a> {
     },
 }
 
-/// Runs every variant of the sweep as one DAG and refreshes `results/<name>~<variant>/` each.
-#[allow(clippy::too_many_arguments)] // the run's parts, each used once; a struct would only rename them
+/// Runs every variant (of a sweep, or of several experiment files) as one DAG and refreshes
+/// each variant's view.
 pub fn run_sweep(
-    file: &Path,
-    sets: &[String],
-    sweeps: &[String],
-    pipeline: &Pipeline,
+    variants: &[Variant],
     store: &Store,
     opts: &RunOptions,
     executor_kind: SweepExecutor<'_>,
     out: &mut dyn Write,
 ) -> Result<(), CliError> {
-    let variants = variants(file, sets, sweeps, pipeline)?;
-    let merged = merged_graph(&variants)?;
+    let merged = merged_graph(variants)?;
     let graph = &merged.graph;
-    let base = variants
-        .first()
-        .map(|v| v.experiment.name().to_string())
-        .unwrap_or_default();
-    let name = format!("{base}~sweep");
+    let Some(first) = variants.first() else {
+        return Err(CliError::Input("no experiment to run".into()));
+    };
+    let mut names: Vec<&str> = variants.iter().map(|v| v.experiment.name()).collect();
+    names.dedup();
+    let name = format!("{}~sweep", names.join("+"));
     let opts = RunOptions {
         refresh_view: false,
         ..opts.clone()
@@ -65,7 +62,7 @@ pub fn run_sweep(
         SweepExecutor::Slurm { settings, detach } => {
             let commands = variants
                 .iter()
-                .map(|v| slurm_cmd::stage_command(store.root(), file, &v.sets))
+                .map(|v| slurm_cmd::stage_command(store.root(), &v.file, &v.sets))
                 .collect::<Result<Vec<_>, _>>()?;
             let job_command = |node: &Node| match merged.origin.get(node.id()) {
                 Some((vi, id)) => (commands[*vi].clone(), id.clone()),
@@ -83,7 +80,7 @@ pub fn run_sweep(
                 settings,
                 &job_command,
                 &submit,
-                file,
+                &first.file,
                 out,
             )? {
                 Some(report) => report,
@@ -97,12 +94,12 @@ pub fn run_sweep(
         .sum();
     writeln!(
         out,
-        "sweep: {} variants, {} instances, {} distinct",
+        "merged: {} variants, {} instances, {} distinct",
         variants.len(),
         instances,
         graph.nodes().len()
     )?;
-    for v in &variants {
+    for v in variants {
         let name = v.view_name();
         for node in v.experiment.graph.nodes() {
             if store.is_committed(node.stage(), &node.key) {
