@@ -103,7 +103,8 @@ impl ShippedProvenance {
 
 /// Copies every non-stale figure of `list` whose experiment is in `graphs` from the committed
 /// plot entry at today's key into `figures_dir`, and records keys and preimages in
-/// `figures_dir/provenance.json` (entries of other experiments are kept).
+/// `figures_dir/provenance.json` (entries of other listed experiments are kept, entries the
+/// list no longer names are dropped).
 pub fn copy_figures(
     list: &FigureList,
     graphs: &BTreeMap<String, &Graph>,
@@ -143,6 +144,12 @@ pub fn copy_figures(
             .collect();
         record.experiments.insert(exp.clone(), preimages);
     }
+    // Experiments and figures the list no longer names would otherwise stay forever.
+    let listed = list.experiments();
+    record.experiments.retain(|e, _| listed.contains(e));
+    record
+        .figures
+        .retain(|f, _| list.figure.iter().any(|x| &x.file == f));
     record.revision = revision.to_string();
     let text = serde_json::to_string_pretty(&record)
         .map_err(|e| EngineError::Graph(format!("provenance: {e}")))?;
