@@ -14,6 +14,10 @@ use std::process::{Child, Command, Output, Stdio};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
+#[allow(dead_code)] // these tests use only the folder walker
+mod common;
+use common::files;
+
 const SMOKE: &str = "experiments/smoke.toml";
 /// A collect stage of a few seconds, long enough to catch while it runs.
 const SLOW_COLLECT: &str = "rollout.n_rollouts=16";
@@ -146,24 +150,6 @@ fn slurm_run(c: &Cluster, results: &Path, extra: &[&str]) -> Command {
     let mut args = vec!["run", SMOKE, "--executor", "slurm", "--no-progress"];
     args.extend(extra);
     c.gaitlab(results, &args)
-}
-
-/// Every file below `dir`, relative path -> bytes.
-fn files(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
-    fn walk(base: &Path, dir: &Path, out: &mut BTreeMap<PathBuf, Vec<u8>>) {
-        for e in std::fs::read_dir(dir).expect("a readable folder").flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                walk(base, &p, out);
-            } else {
-                let rel = p.strip_prefix(base).expect("below base").to_path_buf();
-                out.insert(rel, std::fs::read(&p).expect("a readable file"));
-            }
-        }
-    }
-    let mut out = BTreeMap::new();
-    walk(dir, dir, &mut out);
-    out
 }
 
 /// Committed cache outputs: `<stage>/<key>/out/...` -> bytes (manifests, which hold timings,

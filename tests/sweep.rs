@@ -2,11 +2,24 @@
 //! variants share (collect, the expert evaluation) run once, each variant's view equal to a
 //! plain run with the same `--set`.
 
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
+#[allow(dead_code)] // these tests use only the folder walker
+mod common;
+use common::files;
+
 const SMOKE: &str = "experiments/smoke.toml";
+/// The 2 × 2 sweep of smoke that the tests run (and rerun).
+const SWEEP_RUN: [&str; 7] = [
+    "run",
+    SMOKE,
+    "--no-progress",
+    "--sweep",
+    "train.epochs=2,3",
+    "--sweep",
+    "network.hidden=[16,16],[32,32]",
+];
 
 fn gaitlab(results: &Path, args: &[&str]) -> (String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_gaitlab"))
@@ -24,23 +37,6 @@ fn gaitlab(results: &Path, args: &[&str]) -> (String, String) {
     (stdout, stderr)
 }
 
-fn files(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
-    fn walk(base: &Path, dir: &Path, out: &mut BTreeMap<PathBuf, Vec<u8>>) {
-        for e in std::fs::read_dir(dir).expect("a readable folder").flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                walk(base, &p, out);
-            } else {
-                let rel = p.strip_prefix(base).expect("below base").to_path_buf();
-                out.insert(rel, std::fs::read(&p).expect("a readable file"));
-            }
-        }
-    }
-    let mut out = BTreeMap::new();
-    walk(dir, dir, &mut out);
-    out
-}
-
 fn committed(results: &Path, stage: &str) -> usize {
     std::fs::read_dir(results.join("cache").join(stage))
         .map(|d| {
@@ -54,18 +50,7 @@ fn committed(results: &Path, stage: &str) -> usize {
 #[test]
 fn a_sweep_runs_its_shared_collect_once_and_each_view_matches_a_plain_run() {
     let sweep = tempfile::tempdir().expect("temp folder");
-    let (out, err) = gaitlab(
-        sweep.path(),
-        &[
-            "run",
-            SMOKE,
-            "--no-progress",
-            "--sweep",
-            "train.epochs=2,3",
-            "--sweep",
-            "network.hidden=[16,16],[32,32]",
-        ],
-    );
+    let (out, err) = gaitlab(sweep.path(), &SWEEP_RUN);
     let ran_collect = err
         .lines()
         .filter(|l| l.starts_with("ran    collect "))
@@ -112,18 +97,7 @@ fn a_sweep_runs_its_shared_collect_once_and_each_view_matches_a_plain_run() {
         ),
     );
 
-    let (again, _) = gaitlab(
-        sweep.path(),
-        &[
-            "run",
-            SMOKE,
-            "--no-progress",
-            "--sweep",
-            "train.epochs=2,3",
-            "--sweep",
-            "network.hidden=[16,16],[32,32]",
-        ],
-    );
+    let (again, _) = gaitlab(sweep.path(), &SWEEP_RUN);
     assert!(again.contains("38 cached, 0 ran"), "{again}");
     let (table, _) = gaitlab(
         sweep.path(),

@@ -101,3 +101,22 @@ pub fn assert_svg(path: &Path) {
         path.display()
     );
 }
+
+/// Every file below `dir`, relative path -> bytes.
+#[allow(dead_code)] // only the tests that compare whole folders use it
+pub fn files(dir: &Path) -> std::collections::BTreeMap<PathBuf, Vec<u8>> {
+    fn walk(base: &Path, dir: &Path, out: &mut std::collections::BTreeMap<PathBuf, Vec<u8>>) {
+        for e in std::fs::read_dir(dir).expect("a readable folder").flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(base, &p, out);
+            } else {
+                let rel = p.strip_prefix(base).expect("below base").to_path_buf();
+                out.insert(rel, std::fs::read(&p).expect("a readable file"));
+            }
+        }
+    }
+    let mut out = std::collections::BTreeMap::new();
+    walk(dir, dir, &mut out);
+    out
+}
