@@ -1,27 +1,51 @@
-//! Simulation speed: steps/s on one core for Go2 standing and Bolt fixed-base tracking, at
-//! several solver iteration counts, with the contact quality each setting gives.
+//! Simulation speed: steps/s on one core for Go2 standing and Bolt fixed-base tracking under
+//! each physics backend (rapier at several solver iteration counts), with the contact quality
+//! each gives, and the Go2 expert's real-time factor on each backend.
 //!
-//! `cargo bench --bench sim` prints a markdown table (copy it into BENCHMARKS.md).
+//! `cargo bench --bench sim` prints a markdown table (copy it into BENCHMARKS.md); the MuJoCo
+//! side of the comparison is `scripts/mujoco_bench.py`, run right after on the same machine.
 
 use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
 
+use gaitlab::expert::quadruped::foothold::VelocityCommand;
+use gaitlab::expert::quadruped::grid::{run_expert_episode, ExpertEpisode};
+use gaitlab::expert::quadruped::ExpertConfig;
+use gaitlab::gait::Gait;
 use gaitlab::robot::{BaseKind, RobotDescription};
 use gaitlab::sim::{
-    run_episode, EpisodeOptions, PdHoldController, PdTrajectoryController, SimOptions, Simulator,
-    TerminationLimits,
+    run_episode, Backend, EpisodeOptions, PdHoldController, PdTrajectoryController, SimOptions,
+    Simulator, TerminationLimits,
 };
+
+/// The settings compared: rapier at 1, 2 and 4 iterations, then the native backend.
+fn settings(rapier_iterations: &[usize]) -> Vec<(Backend, usize)> {
+    let mut out: Vec<(Backend, usize)> = rapier_iterations
+        .iter()
+        .map(|&i| (Backend::Rapier, i))
+        .collect();
+    out.push((Backend::Native, 1));
+    out
+}
+
+fn iterations_label(backend: Backend, iters: usize) -> String {
+    match backend {
+        Backend::Rapier => iters.to_string(),
+        Backend::Native => "–".into(),
+    }
+}
 
 fn main() {
     let go2 = Arc::new(RobotDescription::load(Path::new("robots/go2")).expect("go2"));
     let bolt = Arc::new(
         RobotDescription::load_with_base(Path::new("robots/bolt"), BaseKind::Fixed).expect("bolt"),
     );
-    println!("| robot | scenario | solver iterations | steps/s | real-time factor | height drift (mm) | foot slip (mm) | penetration (mm) |");
-    println!("|---|---|---|---|---|---|---|---|");
-    for iters in [1usize, 2, 4] {
+    println!("| robot | scenario | backend | solver iterations | steps/s | real-time factor | height drift (mm) | foot slip (mm) | penetration (mm) |");
+    println!("|---|---|---|---|---|---|---|---|---|");
+    for (backend, iters) in settings(&[1, 2, 4]) {
         let opts = SimOptions {
+            backend,
             solver_iterations: iters,
             ..Default::default()
         };
@@ -44,16 +68,21 @@ fn main() {
             .map(|p| (go2.foot_radius - p.z).max(0.0))
             .fold(0.0, f64::max);
         println!(
-            "| go2 | PD stand 10 s | {iters} | {:.0} | {:.1} | {:.2} | {:.2} | {:.2} |",
+            "| go2 | PD stand 10 s | {backend} | {} | {:.0} | {:.1} | {:.2} | {:.2} | {:.2} |",
+            iterations_label(backend, iters),
             steps / secs,
             out.survived_s / secs,
             out.base_height_drift * 1e3,
             out.max_foot_slip * 1e3,
             pen * 1e3
         );
+        if let Some(sweeps) = sim.contact_solver_sweeps() {
+            eprintln!("native contact solve: {sweeps} Gauss–Seidel sweeps in the last step");
+        }
     }
-    for iters in [1usize, 4] {
+    for (backend, iters) in settings(&[1, 4]) {
         let opts = SimOptions {
+            backend,
             solver_iterations: iters,
             ground: false,
             ..Default::default()
@@ -74,9 +103,38 @@ fn main() {
         let out = run_episode(&mut sim, &mut ctrl, &ep).expect("episode");
         let secs = t.elapsed().as_secs_f64();
         println!(
-            "| bolt | fixed-base tracking 10 s | {iters} | {:.0} | {:.1} | – | – | – |",
+            "| bolt | fixed-base tracking 10 s | {backend} | {} | {:.0} | {:.1} | – | – | – |",
+            iterations_label(backend, iters),
             out.survived_s / 0.001 / secs,
             out.survived_s / secs
+        );
+    }
+    let cfg = ExpertConfig::for_robot(&go2).expect("expert config");
+    for (backend, iters) in settings(&[1]) {
+        let opts = SimOptions {
+            backend,
+            solver_iterations: iters,
+            ..Default::default()
+        };
+        let ep = ExpertEpisode {
+            gait: Gait::trot(),
+            cmd: VelocityCommand {
+                vx: 0.3,
+                vy: 0.0,
+                yaw_rate: 0.0,
+            },
+            seconds: 5.0,
+            switches: Vec::new(),
+            pushes: Vec::new(),
+        };
+        let t = Instant::now();
+        let r = run_expert_episode(&go2, &cfg, &opts, &ep).expect("expert episode");
+        let secs = t.elapsed().as_secs_f64();
+        println!(
+            "| go2 | MPC expert trot 0.3 m/s, 5 s | {backend} | {} | {:.0} | {:.1} | – | – | – |",
+            iterations_label(backend, iters),
+            r.survived_s / 0.001 / secs,
+            r.survived_s / secs
         );
     }
 }

@@ -443,3 +443,12 @@ fn a_polar_grid_resolves_without_cartesian_axes_and_cartesian_grids_keep_theirs(
     assert!(line.get("speed").is_none() && line.get("direction_deg").is_none());
     assert!(r.config.eval[0].is_polar() && !r.config.eval[1].is_polar());
 }
+
+#[test]
+fn unknown_physics_backend_names_the_choices() {
+    let c = Case::new();
+    let f = c.file("a.toml", &format!("{HEAD}[sim]\nbackend = \"mujoco\"\n"));
+    let (_, t) = c.error(&f, &[]);
+    assert_points_at(&t, "a.toml", 4, "backend = \"mujoco\"");
+    assert!(t.contains("rapier") && t.contains("native"), "{t}");
+}

@@ -313,3 +313,23 @@ fn online_state_features_equal_the_dataset_columns_the_policy_trains_on() {
         assert_eq!(&out[..], &x[r * d..(r + 1) * d], "row {r}");
     }
 }
+
+#[test]
+fn the_native_backend_runs_the_whole_dag_under_its_own_keys() {
+    let dir = tempfile::tempdir().unwrap();
+    let rapier = run(dir.path(), &[]);
+    assert!(rapier.contains("0 failed"), "{rapier}");
+    let native = run(dir.path(), &["--set", "sim.backend=\"native\""]);
+    assert!(native.contains("0 failed"), "{native}");
+    assert!(
+        native.contains("0 cached"),
+        "every simulating stage and what follows must rerun under another backend: {native}"
+    );
+    assert_eq!(
+        entries(dir.path(), "collect").len(),
+        2,
+        "one dataset per backend"
+    );
+    let again = run(dir.path(), &["--set", "sim.backend=\"native\""]);
+    assert!(again.contains("0 ran"), "{again}");
+}

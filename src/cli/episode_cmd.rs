@@ -3,6 +3,7 @@
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::str::FromStr;
 use std::sync::Arc;
 
 use clap::Args;
@@ -14,7 +15,8 @@ use crate::plot::{
 };
 use crate::robot::{self, RobotDescription};
 use crate::sim::{
-    run_episode, EpisodeOptions, EpisodeOutcome, Push, SimOptions, Simulator, TerminationLimits,
+    run_episode, Backend, EpisodeOptions, EpisodeOutcome, Push, SimOptions, Simulator,
+    TerminationLimits,
 };
 
 /// Arguments of `gaitlab episode`.
@@ -66,6 +68,9 @@ pub struct EpisodeArgs {
     /// Write a stick-figure animation (side and top view) here.
     #[arg(long)]
     pub gif: Option<PathBuf>,
+    /// Physics backend: `rapier` or `native` (the project's own dynamics).
+    #[arg(long, default_value = "rapier", value_parser = Backend::from_str)]
+    pub backend: Backend,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
@@ -130,6 +135,7 @@ pub fn episode(args: &EpisodeArgs, out: &mut dyn Write) -> Result<(), CliError> 
         desc.clone(),
         SimOptions {
             actuation,
+            backend: args.backend,
             ..SimOptions::default()
         },
     )?;
@@ -156,6 +162,7 @@ pub fn episode(args: &EpisodeArgs, out: &mut dyn Write) -> Result<(), CliError> 
     let mut report = json!({
         "robot": desc.name,
         "controller": args.controller,
+        "backend": args.backend.name(),
         "gait": args.gait,
         "seconds": args.seconds,
         "survived_s": outcome.survived_s,
@@ -186,8 +193,8 @@ pub fn episode(args: &EpisodeArgs, out: &mut dyn Write) -> Result<(), CliError> 
         };
         writeln!(
             out,
-            "{} / {}: {} after {:.3} s of {:.1} s",
-            desc.name, args.controller, status, outcome.survived_s, args.seconds
+            "{} / {} ({} physics): {} after {:.3} s of {:.1} s",
+            desc.name, args.controller, args.backend, status, outcome.survived_s, args.seconds
         )?;
         writeln!(
             out,

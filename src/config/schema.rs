@@ -19,6 +19,9 @@ pub struct Config {
     /// `[robot]`: which robot description to load.
     #[serde(default)]
     pub robot: RobotSection,
+    /// `[sim]`: the physics backend every simulating stage (collect, eval) runs.
+    #[serde(default)]
+    pub sim: SimSection,
     /// `[expert]`: the MPC expert that generates demonstrations.
     #[serde(default)]
     pub expert: ExpertSection,
@@ -58,6 +61,26 @@ pub struct ExperimentSection {
 
 fn default_seeds() -> Vec<u64> {
     vec![0]
+}
+
+/// `[sim]`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimSection {
+    /// `rapier` (default) or `native` (the project's own dynamics, docs/physics.md).
+    #[serde(default)]
+    pub backend: PhysicsBackend,
+}
+
+/// The physics engines a `[sim]` section can name.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PhysicsBackend {
+    /// rapier3d multibody.
+    #[default]
+    Rapier,
+    /// CRBA/RNEA dynamics with a contact-space Gauss–Seidel solve.
+    Native,
 }
 
 /// `[robot]`.

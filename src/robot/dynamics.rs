@@ -110,6 +110,27 @@ fn spatial_inertia_at_origin(m: f64, c: Vector3<f64>, ic: Matrix3<f64>) -> Matri
 /// Joint-space mass matrix M(q), full symmetric nv x nv (composite rigid body algorithm).
 pub fn crba<'d>(model: &RobotModel, data: &'d mut RobotData, q: &DVector<f64>) -> &'d DMatrix<f64> {
     forward_kinematics(model, data, q);
+    crba_at_current_kinematics(model, data)
+}
+
+/// h(q, v) at the positions of the last forward kinematics, so a simulator step shares one
+/// kinematics pass between this and [`crba_at_current_kinematics`].
+pub(crate) fn nonlinear_effects_at_current_kinematics<'d>(
+    model: &RobotModel,
+    data: &'d mut RobotData,
+    v: &DVector<f64>,
+) -> &'d DVector<f64> {
+    motion_pass(model, data, Some(v), None);
+    rnea_from_motion(model, data);
+    &data.tau
+}
+
+/// M(q) at the positions of the last forward kinematics; also leaves every velocity
+/// coordinate's motion column (world origin, [angular; linear]) in the workspace.
+pub(crate) fn crba_at_current_kinematics<'d>(
+    model: &RobotModel,
+    data: &'d mut RobotData,
+) -> &'d DMatrix<f64> {
     // Everything about the world origin, so composites are plain sums and no transforms are needed.
     for (i, link) in model.links.iter().enumerate() {
         let pose = data.body_pose[i];

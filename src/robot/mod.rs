@@ -47,6 +47,7 @@ pub use configuration::{difference, integrate, integrate_into, normalize_configu
 pub use data::RobotData;
 pub use description::{RobotDescription, StateLayout, TerminationThresholds};
 pub use dynamics::{crba, forward_dynamics, gravity_torques, nonlinear_effects, rnea};
+pub(crate) use dynamics::{crba_at_current_kinematics, nonlinear_effects_at_current_kinematics};
 pub use error::RobotError;
 pub use inspect::{configuration_from_values, inspect};
 pub use kinematics::{

@@ -1,15 +1,20 @@
-//! rapier3d simulation of a robot on flat ground: actuation, state readout, contacts, pushes,
+//! Simulation of a robot on flat ground: actuation, state readout, contacts, pushes,
 //! termination, and the episode loop with its [`Controller`] trait.
 //!
-//! The simulator is built from our own [`crate::robot`] model; rapier (f32, glam) stays inside
-//! this module. It knows nothing of experts or policies.
+//! Two physics backends sit behind one [`Simulator`] ([`Backend`]): rapier3d (f32, glam types
+//! confined to `rapier_backend.rs`, `world.rs`, `contact.rs`, `convert.rs`) and the project's
+//! own generalised-coordinate dynamics (`native/`). The simulator is built from our own
+//! [`crate::robot`] model and knows nothing of experts or policies.
 
 mod actuation;
+mod backend;
 mod contact;
 mod convert;
 mod episode;
+mod native;
 mod options;
 mod push;
+mod rapier_backend;
 mod simulator;
 mod stand;
 mod state;
@@ -17,6 +22,7 @@ mod termination;
 mod world;
 
 pub use actuation::Actuation;
+pub use backend::Backend;
 pub use episode::{
     run_episode, state_vectors, Controller, EpisodeOptions, EpisodeOutcome, TraceSample,
 };

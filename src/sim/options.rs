@@ -3,17 +3,23 @@
 use serde::{Deserialize, Serialize};
 
 use super::actuation::Actuation;
+use super::backend::Backend;
 
 /// How the simulator integrates and actuates the robot.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimOptions {
+    /// The physics engine.
+    pub backend: Backend,
     /// Physics step, seconds (1 kHz by default, as upstream).
     pub dt: f64,
     /// rapier solver iterations (substeps) per step. Each costs a mass-matrix factorisation;
     /// stance and trotting behave the same at 1..8 (see BENCHMARKS.md), so 1 is the default.
+    /// The native backend factorises once per step and iterates its contact solve to
+    /// convergence, so it ignores this.
     pub solver_iterations: usize,
     /// Natural frequency (Hz) of the foot–ground contact spring; stiffer = less penetration.
+    /// Both backends act on it only once a contact penetrates (a soft step, as Box2D's).
     pub contact_frequency: f64,
     /// Damping ratio of the foot–ground contact spring.
     pub contact_damping_ratio: f64,
@@ -33,6 +39,7 @@ pub struct SimOptions {
 impl Default for SimOptions {
     fn default() -> Self {
         Self {
+            backend: Backend::default(),
             dt: 0.001,
             solver_iterations: 1,
             contact_frequency: 300.0,

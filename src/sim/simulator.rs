@@ -1,29 +1,30 @@
-//! The rapier world holding one robot on flat ground: step, state readout, state reset.
+//! One robot on flat ground under the chosen physics backend: actuation, pushes, state reset,
+//! step and state readout.
 
 use std::sync::Arc;
 
-use nalgebra::{DVector, Isometry3, Translation3, UnitQuaternion, Vector3};
-use rapier3d::prelude::*;
+use nalgebra::{DVector, Vector3};
 
 use super::actuation::Actuation;
-use super::contact::normal_impulse;
-use super::convert::*;
+use super::backend::Physics;
 use super::options::SimOptions;
 use super::push::Push;
 use super::state::RobotState;
-use super::world::{build_world, BuiltWorld};
 use super::SimError;
-use crate::robot::RobotDescription;
+use crate::robot::{BaseKind, RobotDescription};
 
-/// A physics simulation of one robot; owns its rapier world (one per episode, not shared).
+/// A physics simulation of one robot; owns its world (one per episode, not shared).
 pub struct Simulator {
     desc: Arc<RobotDescription>,
     options: SimOptions,
-    world: BuiltWorld,
+    physics: Physics,
+    floating: bool,
     t: f64,
     pushes: Vec<Push>,
     /// Body index receiving each push, resolved once.
     push_bodies: Vec<usize>,
+    /// Forces of the pushes active in the current step (reused buffer).
+    active_forces: Vec<(usize, Vector3<f64>)>,
     torques: Vec<f64>,
     last_torques: Vec<f64>,
     state: RobotState,
@@ -61,16 +62,18 @@ impl Simulator {
                 });
             }
         }
-        let world = build_world(&desc, &options)?;
-        let floating = world.floating;
-        let n_feet = world.feet.len();
+        let physics = Physics::new(&desc, &options)?;
+        let floating = matches!(desc.model.base_kind(), BaseKind::Floating);
+        let n_feet = desc.feet.len();
         let state = RobotState::zeros(desc.model.nq(), desc.model.nv(), n_feet, floating);
         let mut sim = Self {
             options,
-            world,
+            physics,
+            floating,
             t: 0.0,
             pushes: Vec::new(),
             push_bodies: Vec::new(),
+            active_forces: Vec::new(),
             torques: vec![0.0; n_joints],
             last_torques: vec![0.0; n_joints],
             state,
@@ -108,6 +111,12 @@ impl Simulator {
         &self.state
     }
 
+    /// Gauss–Seidel sweeps the native backend's contact solve took in the last step (`None`
+    /// under rapier): how hard the contacts were to resolve.
+    pub fn contact_solver_sweeps(&self) -> Option<usize> {
+        self.physics.solver_sweeps()
+    }
+
     /// Joint torques applied in the last step (after clamping), N·m.
     pub fn applied_torques(&self) -> &[f64] {
         &self.last_torques
@@ -117,12 +126,17 @@ impl Simulator {
     pub fn set_pushes(&mut self, pushes: Vec<Push>) -> Result<(), SimError> {
         let mut bodies = Vec::with_capacity(pushes.len());
         for p in &pushes {
-            let body = self
-                .world
+            let model = &self.desc.model;
+            let body = model
                 .body_index(&p.link)
                 .ok_or_else(|| SimError::UnknownLink {
                     link: p.link.clone(),
-                    known: self.world.body_names.join(", "),
+                    known: model
+                        .links()
+                        .iter()
+                        .map(|l| l.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", "),
                 })?;
             bodies.push(body);
         }
@@ -145,59 +159,7 @@ impl Simulator {
         if !q.iter().chain(v.iter()).all(|x| x.is_finite()) {
             return Err(SimError::NonFinite("state passed to set_state"));
         }
-        let w = &mut self.world;
-        let nb = if w.floating { 7 } else { 0 };
-        let nvb = if w.floating { 6 } else { 0 };
-        if w.floating {
-            let rot =
-                UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]));
-            let base = Isometry3::from_parts(Translation3::new(q[0], q[1], q[2]), rot);
-            let pose = base * w.root_offset;
-            w.physics.bodies[w.handles[0]].set_position(pose_to_rapier(&pose), true);
-        }
-        let mb = w
-            .physics
-            .multibody_joints
-            .get_multibody_mut(w.multibody)
-            .ok_or(SimError::Internal("multibody vanished"))?;
-        let ndofs = mb.ndofs();
-        let mut disp = vec![0.0f32; ndofs];
-        for (j, &link) in w.joint_links.iter().enumerate() {
-            let l = mb
-                .link(link)
-                .ok_or(SimError::Internal("joint link missing"))?;
-            let current = l.joint().coords()[3];
-            disp[l.assembly_id()] = (q[nb + j] as f32) - current;
-        }
-        mb.apply_displacements(&disp);
-        // Velocities: rapier's free root uses the COM's linear velocity in world axes.
-        {
-            let mut gv = mb.generalized_velocity_mut();
-            if w.floating {
-                let rot = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-                    q[6], q[3], q[4], q[5],
-                ));
-                let lin_local = Vector3::new(v[0], v[1], v[2]);
-                let ang_local = Vector3::new(v[3], v[4], v[5]);
-                let ang_w = rot * ang_local;
-                let com_w = rot * w.root_offset.translation.vector;
-                let lin_com = rot * lin_local + ang_w.cross(&com_w);
-                for k in 0..3 {
-                    gv[k] = lin_com[k] as f32;
-                    gv[3 + k] = ang_w[k] as f32;
-                }
-            }
-            for (j, &link) in w.joint_links.iter().enumerate() {
-                let id = w.joint_assembly[j];
-                let _ = link;
-                gv[id] = v[nvb + j] as f32;
-            }
-        }
-        let bodies = &mut w.physics.bodies;
-        mb.forward_kinematics(bodies, true);
-        mb.update_rigid_bodies(bodies, true);
-        // Refresh contacts for the new poses without advancing time.
-        w.physics.detect_collisions(&(), &());
+        self.physics.set_state(q, v)?;
         self.refresh_state(false);
         Ok(())
     }
@@ -213,7 +175,7 @@ impl Simulator {
                 got: format!("{}", command.len()),
             });
         }
-        let nvb = if self.world.floating { 6 } else { 0 };
+        let nvb = if self.floating { 6 } else { 0 };
         {
             let qj = self.state.joint_positions();
             let vj = &self.state.v.as_slice()[nvb..];
@@ -221,96 +183,26 @@ impl Simulator {
                 command,
                 qj,
                 vj,
-                &self.world.torque_limits,
+                &self.desc.torque_limits,
                 &mut self.torques,
             );
         }
-        self.apply_forces();
-        self.world.physics.step();
+        self.active_forces.clear();
+        for (p, &b) in self.pushes.iter().zip(&self.push_bodies) {
+            if p.active(self.t) {
+                self.active_forces.push((b, p.force_vector()));
+            }
+        }
+        self.physics.step(&self.torques, &self.active_forces)?;
         self.t += self.options.dt;
         self.last_torques.copy_from_slice(&self.torques);
         self.refresh_state(true);
         Ok(())
     }
 
-    fn apply_forces(&mut self) {
-        let w = &mut self.world;
-        for &h in &w.handles {
-            let b = &mut w.physics.bodies[h];
-            b.reset_forces(false);
-            b.reset_torques(false);
-        }
-        for j in 0..self.torques.len() {
-            let tau = self.torques[j];
-            if tau == 0.0 {
-                continue;
-            }
-            let child = w.joint_child[j];
-            let parent = w.joint_parent[j];
-            let rot = rot_from_rapier(w.physics.bodies[w.handles[child]].position().rotation);
-            let axis_w = rot * w.joint_axis[j] * tau;
-            let a = vec_to_rapier(&axis_w);
-            w.physics.bodies[w.handles[child]].add_torque(a, true);
-            w.physics.bodies[w.handles[parent]].add_torque(-a, true);
-        }
-        for (p, &b) in self.pushes.iter().zip(&self.push_bodies) {
-            if p.active(self.t) {
-                let f = vec_to_rapier(&p.force_vector());
-                w.physics.bodies[w.handles[b]].add_force(f, true);
-            }
-        }
-    }
-
     fn refresh_state(&mut self, after_step: bool) {
-        let w = &self.world;
-        let s = &mut self.state;
-        s.t = self.t;
-        let Some(mb) = w.physics.multibody_joints.get_multibody(w.multibody) else {
-            return;
-        };
-        let gv = mb.generalized_velocity();
-        let nb = if w.floating { 7 } else { 0 };
-        let nvb = if w.floating { 6 } else { 0 };
-        if w.floating {
-            let pose = pose_from_rapier(w.physics.bodies[w.handles[0]].position());
-            let base = pose * w.root_offset.inverse();
-            let rot = base.rotation;
-            let qq = rot.quaternion();
-            s.q[0] = base.translation.x;
-            s.q[1] = base.translation.y;
-            s.q[2] = base.translation.z;
-            s.q[3] = qq.i;
-            s.q[4] = qq.j;
-            s.q[5] = qq.k;
-            s.q[6] = qq.w;
-            let lin_com = Vector3::new(gv[0] as f64, gv[1] as f64, gv[2] as f64);
-            let ang_w = Vector3::new(gv[3] as f64, gv[4] as f64, gv[5] as f64);
-            let com_w = rot * w.root_offset.translation.vector;
-            let lin_origin = lin_com - ang_w.cross(&com_w);
-            let lin_local = rot.inverse() * lin_origin;
-            let ang_local = rot.inverse() * ang_w;
-            for k in 0..3 {
-                s.v[k] = lin_local[k];
-                s.v[3 + k] = ang_local[k];
-            }
-        }
-        for (j, &link) in w.joint_links.iter().enumerate() {
-            if let Some(l) = mb.link(link) {
-                s.q[nb + j] = l.joint().coords()[3] as f64;
-            }
-            s.v[nvb + j] = gv[w.joint_assembly[j]] as f64;
-        }
-        let dt = self.options.dt;
-        for (i, foot) in w.feet.iter().enumerate() {
-            let pose = pose_from_rapier(w.physics.bodies[w.handles[foot.body]].position());
-            s.foot_pos[i] = (pose * nalgebra::Point3::from(foot.offset_in_rapier_frame)).coords;
-            let impulse = if after_step {
-                normal_impulse(&w.physics.narrow_phase, foot.collider, w.ground)
-            } else {
-                0.0
-            };
-            s.contact_force[i] = impulse / dt;
-            s.contact[i] = impulse > 0.0;
-        }
+        self.state.t = self.t;
+        self.physics
+            .read_state(&mut self.state, self.options.dt, after_step);
     }
 }

@@ -22,7 +22,6 @@ pub(crate) struct BuiltWorld {
     pub floating: bool,
     /// Rapier body per model body (model body order; 0 is the root).
     pub handles: Vec<RigidBodyHandle>,
-    pub body_names: Vec<String>,
     pub multibody: MultibodyIndex,
     /// Per joint (model order): multibody link id, assembly (velocity) index, child and
     /// parent body, axis in the child frame.
@@ -31,20 +30,12 @@ pub(crate) struct BuiltWorld {
     pub joint_child: Vec<usize>,
     pub joint_parent: Vec<usize>,
     pub joint_axis: Vec<Vector3<f64>>,
-    pub torque_limits: Vec<f64>,
     /// Pose of the root's rapier frame in the URDF base frame. rapier ignores the offset
     /// between a multibody root's COM and its frame in the dynamics (ENGINEERING_NOTES), so the
     /// root frame is placed at the base COM; identity for a fixed base.
     pub root_offset: Isometry3<f64>,
     pub feet: Vec<FootSite>,
     pub ground: ColliderHandle,
-}
-
-impl BuiltWorld {
-    /// Model body index by URDF link name (fixed-joint links resolve to their carrier body).
-    pub fn body_index(&self, name: &str) -> Option<usize> {
-        self.body_names.iter().position(|n| n == name)
-    }
 }
 
 /// Builds the world for `desc` with `options`.
@@ -257,20 +248,17 @@ pub(crate) fn build_world(
         });
     }
 
-    let torque_limits = desc.torque_limits.clone();
     let _ = multibody_handles;
     Ok(BuiltWorld {
         physics,
         floating,
         handles,
-        body_names,
         multibody,
         joint_links,
         joint_assembly,
         joint_child,
         joint_parent,
         joint_axis,
-        torque_limits,
         root_offset: offsets[0],
         feet,
         ground,

@@ -9,7 +9,7 @@ use std::sync::Arc;
 use rayon::prelude::*;
 use serde_json::json;
 
-use crate::config::schema::{ActionKind, EvalGrid, ExpertSection, GoalSpec};
+use crate::config::schema::{ActionKind, EvalGrid, ExpertSection, GoalSpec, SimSection};
 use crate::config::Resolved;
 use crate::engine::stage::{Stage, StageContext, StageError, StageInstance, Summary};
 use crate::eval::GoalPlanner;
@@ -18,8 +18,9 @@ use crate::expert::build_expert;
 use crate::policy::Policy;
 use crate::robot::RobotDescription;
 use crate::sim::{
-    run_episode, Actuation, Controller, EpisodeOptions, SimOptions, Simulator, TerminationLimits,
+    run_episode, Actuation, Controller, EpisodeOptions, Simulator, TerminationLimits,
 };
+use crate::stages::sim_options::sim_options;
 
 use super::collect::{dataset_gaits, dataset_schema};
 use super::policy_io::goal_blocks;
@@ -45,6 +46,7 @@ pub struct EvalStage {
     robot: RobotSource,
     grid: EvalGrid,
     expert: ExpertSection,
+    sim: SimSection,
     gaits: Vec<String>,
     range: ([f64; 2], [f64; 2]),
     driver: Driver,
@@ -59,7 +61,7 @@ struct EpisodeResult {
 impl EvalStage {
     fn new(resolved: &Resolved, grid: &EvalGrid, driver: Driver) -> Result<Self, StageError> {
         let cfg = &resolved.config;
-        let mut params = resolved.subset(&["robot", "expert"]);
+        let mut params = resolved.subset(&["robot", "expert", "sim"]);
         params["eval"] = json!({ grid.name.clone(): serde_json::to_value(grid)? });
         params["rollout"] =
             json!({ "vx": cfg.rollout.vx, "vy": cfg.rollout.vy, "gaits": cfg.rollout.gaits });
@@ -83,6 +85,7 @@ impl EvalStage {
             robot: RobotSource::of(resolved),
             grid: grid.clone(),
             expert: cfg.expert.clone(),
+            sim: cfg.sim.clone(),
             gaits: dataset_gaits(&cfg.rollout),
             range: (cfg.rollout.vx, cfg.rollout.vy),
             driver,
@@ -96,7 +99,7 @@ impl EvalStage {
         policy: Option<&Policy>,
     ) -> Result<EpisodeResult, String> {
         let cmd = [spec.vx, spec.vy, 0.0];
-        let mut options = SimOptions::default();
+        let mut options = sim_options(&self.sim);
         let mut controller: Box<dyn Controller> = match (&self.driver, policy) {
             (Driver::Policy { goal, action, .. }, Some(p)) => {
                 let (controller, actuation) = build_policy_controller(

@@ -8,6 +8,7 @@ pub mod policy_io;
 pub mod report;
 pub mod robot_inputs;
 mod seeds;
+pub mod sim_options;
 pub mod table;
 pub mod train;
 

@@ -16,7 +16,7 @@ use std::sync::Arc;
 use rayon::prelude::*;
 use serde_json::json;
 
-use crate::config::schema::{ExpertSection, RolloutSection};
+use crate::config::schema::{ExpertSection, RolloutSection, SimSection};
 use crate::config::Resolved;
 use crate::dataset::{foot_labels, DatasetSchema, DatasetWriter, PdGains, SchemaSpec};
 use crate::engine::stage::{Stage, StageContext, StageError, StageInstance, Summary};
@@ -44,6 +44,7 @@ pub struct CollectStage {
     robot: RobotSource,
     expert: ExpertSection,
     rollout: RolloutSection,
+    sim: SimSection,
     gaits: Vec<String>,
     extra_blocks: Vec<GoalBlock>,
 }
@@ -56,7 +57,7 @@ pub fn dataset_gaits(rollout: &RolloutSection) -> Vec<String> {
 impl CollectStage {
     /// The stage for a resolved experiment.
     pub fn from_resolved(resolved: &Resolved) -> Result<Self, StageError> {
-        let mut params = resolved.subset(&["robot", "expert", "rollout"]);
+        let mut params = resolved.subset(&["robot", "expert", "rollout", "sim"]);
         // Robot files live outside src/: their content is part of the key.
         let (_, robot_files) = load_robot(resolved)?;
         params["robot_files"] = robot_files;
@@ -78,6 +79,7 @@ impl CollectStage {
             robot: RobotSource::of(resolved),
             expert: cfg.expert.clone(),
             rollout: cfg.rollout.clone(),
+            sim: cfg.sim.clone(),
             gaits: dataset_gaits(&cfg.rollout),
             extra_blocks,
         })
@@ -154,6 +156,7 @@ impl Stage for CollectStage {
             desc,
             expert: self.expert.clone(),
             rollout: self.rollout.clone(),
+            sim: self.sim.clone(),
             schema: schema.clone(),
             contact_horizon: STORED_CONTACT_HORIZON,
         };

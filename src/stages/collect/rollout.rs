@@ -8,11 +8,12 @@ use std::sync::Arc;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::config::schema::{ExpertSection, RolloutSection};
+use crate::config::schema::{ExpertSection, RolloutSection, SimSection};
 use crate::dataset::{DatasetSchema, DatasetWriter};
 use crate::expert::{build_expert, ExpertSnapshot};
 use crate::robot::{ContactPerturbation, GroupValues, PerturbationOptions, RobotDescription};
-use crate::sim::{run_episode, EpisodeOptions, Push, SimOptions, Simulator, TerminationLimits};
+use crate::sim::{run_episode, EpisodeOptions, Push, Simulator, TerminationLimits};
+use crate::stages::sim_options::sim_options;
 
 use super::action_noise::TorqueNoise;
 use super::recorder::Recorder;
@@ -26,6 +27,8 @@ pub struct RolloutContext {
     pub expert: ExpertSection,
     /// `[rollout]`.
     pub rollout: RolloutSection,
+    /// `[sim]`.
+    pub sim: SimSection,
     /// Dataset layout.
     pub schema: Arc<DatasetSchema>,
     /// Contact switches stored per foot.
@@ -193,7 +196,7 @@ fn run_one(
     if let Some(s) = start.expert {
         expert.restore(s)?;
     }
-    let mut sim = Simulator::new(desc.clone(), SimOptions::default()).map_err(|e| e.to_string())?;
+    let mut sim = Simulator::new(desc.clone(), sim_options(&ctx.sim)).map_err(|e| e.to_string())?;
     sim.set_state(start.q, start.v).map_err(|e| e.to_string())?;
     sim.set_time(t0);
     sim.set_pushes(sample_pushes(&ctx.rollout, desc, t0, t_end, rng))

@@ -1,0 +1,421 @@
+//! The native physics backend: standing, landing, friction, free-flight momentum, agreement with
+//! rapier in the air, determinism, and both experts walking on it.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use gaitlab::expert::biped::{BipedDcmExpert, BipedExpertOptions, BipedGait, GaitCommand};
+use gaitlab::expert::quadruped::foothold::VelocityCommand;
+use gaitlab::expert::quadruped::grid::{run_expert_episode, ExpertEpisode};
+use gaitlab::expert::quadruped::ExpertConfig;
+use gaitlab::gait::Gait;
+use gaitlab::robot::{
+    difference, forward_dynamics, forward_kinematics_velocity, integrate, RobotDescription,
+};
+use gaitlab::sim::{
+    run_episode, Backend, Controller, EpisodeOptions, PdHoldController, Push, SimOptions,
+    Simulator, TerminationLimits,
+};
+use nalgebra::{DVector, Vector3};
+
+fn robot(name: &str) -> Arc<RobotDescription> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("robots")
+        .join(name);
+    Arc::new(RobotDescription::load(&dir).expect("robot loads"))
+}
+
+fn native() -> SimOptions {
+    SimOptions {
+        backend: Backend::Native,
+        ..SimOptions::default()
+    }
+}
+
+#[test]
+fn go2_stands_ten_seconds_carrying_its_weight_without_drift_or_slip() {
+    let desc = robot("go2");
+    let mut sim = Simulator::new(desc.clone(), native()).unwrap();
+    let mut ctrl = PdHoldController::stand(&desc);
+    let opts = EpisodeOptions {
+        seconds: 10.0,
+        limits: TerminationLimits::from_description(&desc),
+        grace_s: 1.0,
+        ..Default::default()
+    };
+    let out = run_episode(&mut sim, &mut ctrl, &opts).unwrap();
+    assert!(out.survived(), "fell: {:?}", out.termination);
+    assert!(
+        out.base_height_drift <= 0.001,
+        "drift {}",
+        out.base_height_drift
+    );
+    assert!(out.max_foot_slip <= 0.001, "slip {}", out.max_foot_slip);
+    let s = sim.state();
+    assert!(s.contact.iter().all(|c| *c), "{:?}", s.contact);
+    let total: f64 = s.contact_force.iter().sum();
+    let weight = desc.model.total_mass() * 9.81;
+    assert!(
+        (total - weight).abs() < 0.01 * weight,
+        "contact forces {total} N vs weight {weight} N"
+    );
+    let deepest = s
+        .foot_pos
+        .iter()
+        .map(|p| desc.foot_radius - p.z)
+        .fold(f64::MIN, f64::max);
+    assert!(deepest < 5e-4, "feet {deepest} m into the ground");
+}
+
+/// Drops Go2 from 10 cm above its stance under the PD stand; base height, total contact
+/// force and |v| every 100 ms.
+fn drop_trace(desc: &Arc<RobotDescription>, backend: Backend) -> Vec<(f64, f64, f64)> {
+    let opts = SimOptions {
+        backend,
+        ..SimOptions::default()
+    };
+    let mut sim = Simulator::new(desc.clone(), opts).unwrap();
+    let mut q = desc.nominal_q();
+    q[2] += 0.10;
+    sim.set_state(&q, &DVector::zeros(desc.model.nv())).unwrap();
+    let mut ctrl = PdHoldController::stand(desc);
+    let mut cmd = vec![0.0; desc.model.n_joints()];
+    let mut trace = Vec::new();
+    for k in 1..=6000 {
+        let s = sim.state().clone();
+        ctrl.act(&s, &mut cmd).unwrap();
+        sim.step(&cmd).unwrap();
+        if k % 100 == 0 {
+            let s = sim.state();
+            trace.push((s.q[2], s.contact_force.iter().sum(), s.v.norm()));
+        }
+    }
+    trace
+}
+
+#[test]
+fn a_dropped_go2_lands_and_settles_as_it_does_under_rapier() {
+    let desc = robot("go2");
+    let native = drop_trace(&desc, Backend::Native);
+    let rapier = drop_trace(&desc, Backend::Rapier);
+    let weight = desc.model.total_mass() * 9.81;
+    let start = desc.nominal_q()[2] + 0.10;
+    for (k, (n, r)) in native.iter().zip(&rapier).enumerate() {
+        let t = 0.1 * (k + 1) as f64;
+        // An inelastic landing: the base never rises back towards the drop height.
+        assert!(
+            n.0 < start - 0.05 || t < 0.2,
+            "bounced to {} m at {t} s",
+            n.0
+        );
+        assert!(
+            (n.0 - r.0).abs() < 1e-3,
+            "height {} vs rapier {} at {t} s",
+            n.0,
+            r.0
+        );
+        if t >= 1.0 {
+            assert!(
+                (n.1 - r.1).abs() < 0.02 * weight,
+                "force {} vs {} at {t} s",
+                n.1,
+                r.1
+            );
+        }
+    }
+    let (z, force, speed) = native[native.len() - 1];
+    assert!(
+        (force - weight).abs() < 0.01 * weight,
+        "settled on {force} N, weight {weight} N"
+    );
+    // The PD stand rings down slowly (rapier: the same decay).
+    assert!(speed < 1e-3, "still moving at {speed} after 6 s");
+    assert!((z - desc.nominal_q()[2]).abs() < 0.02, "settled at {z} m");
+}
+
+/// Total momentum (world) and angular momentum about the centre of mass.
+fn momentum(
+    desc: &RobotDescription,
+    q: &DVector<f64>,
+    v: &DVector<f64>,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let model = &desc.model;
+    let mut data = model.new_data();
+    forward_kinematics_velocity(model, &mut data, q, v);
+    let (mut p, mut mc, mut m) = (Vector3::zeros(), Vector3::zeros(), 0.0);
+    let mut parts = Vec::new();
+    for (b, link) in model.links().iter().enumerate() {
+        let pose = data.body_placement(b);
+        let (w, vo) = data.body_velocity(b);
+        let rot = pose.rotation.to_rotation_matrix();
+        let r = rot * link.com;
+        let c = pose.translation.vector + r;
+        let vc = vo + w.cross(&r);
+        let iw = rot.matrix() * link.inertia * rot.matrix().transpose() * w;
+        p += link.mass * vc;
+        mc += link.mass * c;
+        m += link.mass;
+        parts.push((link.mass, c, vc, iw));
+    }
+    let com = mc / m;
+    let l = parts
+        .iter()
+        .map(|(mi, c, vc, iw)| iw + (c - com).cross(&(*mi * vc)))
+        .sum();
+    (p, l)
+}
+
+/// Joint torques of the free-flight tests: the robot's PD gains tracking a 2 Hz swing of
+/// every joint around its stance angle, as a controller would move the legs in the air.
+fn flight_torques(
+    desc: &RobotDescription,
+    t: f64,
+    q: &DVector<f64>,
+    v: &DVector<f64>,
+    out: &mut [f64],
+) {
+    let (qo, vo) = (desc.model.joint_q_offset(), desc.model.joint_v_offset());
+    for (j, x) in out.iter_mut().enumerate() {
+        let target =
+            desc.nominal_joints[j] + 0.3 * (std::f64::consts::TAU * 2.0 * t + j as f64).sin();
+        *x = desc.kp[j] * (target - q[qo + j]) - desc.kd[j] * v[vo + j];
+    }
+}
+
+fn flight_start(desc: &RobotDescription) -> (DVector<f64>, DVector<f64>) {
+    let mut q = desc.nominal_q();
+    q[2] = 2.0;
+    let mut v = DVector::zeros(desc.model.nv());
+    v[0] = 0.4;
+    v[4] = 0.5;
+    v[5] = -0.3;
+    (q, v)
+}
+
+/// Go2 swinging its legs in the air (no ground, no stops) for `seconds` at step `dt`.
+fn fly(desc: &Arc<RobotDescription>, backend: Backend, seconds: f64, dt: f64) -> Simulator {
+    let opts = SimOptions {
+        backend,
+        dt,
+        ground: false,
+        joint_limits: false,
+        ..SimOptions::default()
+    };
+    let mut sim = Simulator::new(desc.clone(), opts).unwrap();
+    let (q, v) = flight_start(desc);
+    sim.set_state(&q, &v).unwrap();
+    let mut tau = vec![0.0; desc.model.n_joints()];
+    for k in 0..(seconds / dt).round() as usize {
+        let st = sim.state();
+        flight_torques(desc, k as f64 * dt, &st.q, &st.v, &mut tau);
+        sim.step(&tau).unwrap();
+    }
+    sim
+}
+
+/// Momentum error after a flight at step `dt`: linear (against p0 + m g t) and angular.
+fn momentum_error(desc: &Arc<RobotDescription>, dt: f64) -> (f64, f64) {
+    let (q0, v0) = flight_start(desc);
+    let (p0, l0) = momentum(desc, &q0, &v0);
+    let sim = fly(desc, Backend::Native, 0.5, dt);
+    let s = sim.state();
+    let (p, l) = momentum(desc, &s.q, &s.v);
+    let m = desc.model.total_mass();
+    let expected = p0 + Vector3::new(0.0, 0.0, -9.81 * m * 0.5);
+    ((p - expected).norm(), (l - l0).norm())
+}
+
+#[test]
+fn in_free_flight_momentum_follows_gravity_alone_to_first_order_in_dt() {
+    let desc = robot("go2");
+    let (p1, l1) = momentum_error(&desc, 1e-3);
+    let (p2, l2) = momentum_error(&desc, 5e-4);
+    eprintln!("momentum error at 1 ms {p1:.2e} / {l1:.2e}, at 0.5 ms {p2:.2e} / {l2:.2e}");
+    let m = desc.model.total_mass();
+    // Internal torques cancel exactly; what remains is semi-implicit Euler's O(dt) error.
+    assert!(
+        p1 < 0.01 * m && l1 < 0.01,
+        "at 1 ms: {p1} kg m/s, {l1} kg m²/s"
+    );
+    assert!(
+        p2 < 0.6 * p1 && l2 < 0.6 * l1,
+        "no first-order convergence: {p1} -> {p2}, {l1} -> {l2}"
+    );
+}
+
+/// RK4 on the model's forward dynamics, ten substeps per step `dt`, torques held per step.
+fn reference_flight(desc: &RobotDescription, seconds: f64, dt: f64) -> DVector<f64> {
+    let model = &desc.model;
+    let mut data = model.new_data();
+    let (mut q, mut v) = flight_start(desc);
+    let n = model.n_joints();
+    let (nv, off) = (model.nv(), model.joint_v_offset());
+    let mut tau = vec![0.0; n];
+    let h = dt / 10.0;
+    for k in 0..(seconds / dt).round() as usize {
+        flight_torques(desc, k as f64 * dt, &q, &v, &mut tau);
+        let mut full = DVector::zeros(nv);
+        for j in 0..n {
+            full[off + j] = tau[j];
+        }
+        let mut f =
+            |q: &DVector<f64>, v: &DVector<f64>| forward_dynamics(model, &mut data, q, v, &full);
+        for _ in 0..10 {
+            let a1 = f(&q, &v);
+            let v2 = &v + &a1 * (h / 2.0);
+            let q2 = integrate(model, &q, &(&v * (h / 2.0)));
+            let a2 = f(&q2, &v2);
+            let v3 = &v + &a2 * (h / 2.0);
+            let q3 = integrate(model, &q, &(&v2 * (h / 2.0)));
+            let a3 = f(&q3, &v3);
+            let v4 = &v + &a3 * h;
+            let q4 = integrate(model, &q, &(&v3 * h));
+            let a4 = f(&q4, &v4);
+            let dq = (&v + &v2 * 2.0 + &v3 * 2.0 + &v4) * (h / 6.0);
+            q = integrate(model, &q, &dq);
+            v += (a1 + a2 * 2.0 + a3 * 2.0 + a4) * (h / 6.0);
+        }
+    }
+    q
+}
+
+#[test]
+fn in_the_air_it_converges_to_the_exact_dynamics_at_least_as_closely_as_rapier() {
+    let desc = robot("go2");
+    let seconds = 0.3;
+    let error = |backend, dt| {
+        let exact = reference_flight(&desc, seconds, dt);
+        let sim = fly(&desc, backend, seconds, dt);
+        difference(&desc.model, &exact, &sim.state().q).amax()
+    };
+    let (native, rapier) = (error(Backend::Native, 1e-3), error(Backend::Rapier, 1e-3));
+    let finer = error(Backend::Native, 5e-4);
+    eprintln!(
+        "configuration error: native {native:.2e} (0.5 ms: {finer:.2e}), rapier {rapier:.2e}"
+    );
+    assert!(native <= rapier, "native {native} vs rapier {rapier}");
+    assert!(
+        finer < 0.6 * native,
+        "no first-order convergence: {native} -> {finer}"
+    );
+}
+
+/// Go2 held standing with a steady horizontal push on the base; returns how far it slid.
+fn slide_under(desc: &Arc<RobotDescription>, friction: f64, force_over_weight: f64) -> f64 {
+    let opts = SimOptions {
+        friction: Some(friction),
+        ..native()
+    };
+    let mut sim = Simulator::new(desc.clone(), opts).unwrap();
+    let weight = desc.model.total_mass() * 9.81;
+    sim.set_pushes(vec![Push {
+        link: desc.model.links()[0].name.clone(),
+        start: 0.5,
+        duration: 1.0,
+        force: [force_over_weight * weight, 0.0, 0.0],
+    }])
+    .unwrap();
+    let mut ctrl = PdHoldController::stand(desc);
+    let mut cmd = vec![0.0; desc.model.n_joints()];
+    let mut x0 = 0.0;
+    for k in 0..1500 {
+        if k == 500 {
+            x0 = sim.state().foot_pos[0].x;
+        }
+        let s = sim.state().clone();
+        ctrl.act(&s, &mut cmd).unwrap();
+        sim.step(&cmd).unwrap();
+    }
+    sim.state().foot_pos[0].x - x0
+}
+
+#[test]
+fn feet_stick_inside_the_friction_cone_and_slide_outside_it() {
+    let desc = robot("go2");
+    let stick = slide_under(&desc, 0.2, 0.1);
+    // The foot frame is the sphere centre: it rolls a little as the legs lean into the push.
+    assert!(
+        stick.abs() < 5e-3,
+        "slid {stick} m at half the friction limit"
+    );
+    let slide = slide_under(&desc, 0.2, 0.35);
+    // Net acceleration (0.35 - 0.2) g for one second: about 0.7 m.
+    assert!(slide > 0.3, "slid only {slide} m past the friction limit");
+}
+
+#[test]
+fn reruns_are_bit_identical() {
+    let desc = robot("go2");
+    let run = || {
+        let mut sim = Simulator::new(desc.clone(), native()).unwrap();
+        let mut q = desc.nominal_q();
+        q[2] += 0.05;
+        sim.set_state(&q, &DVector::zeros(desc.model.nv())).unwrap();
+        let mut ctrl = PdHoldController::stand(&desc);
+        let mut cmd = vec![0.0; desc.model.n_joints()];
+        for _ in 0..500 {
+            let s = sim.state().clone();
+            ctrl.act(&s, &mut cmd).unwrap();
+            sim.step(&cmd).unwrap();
+        }
+        sim.state().clone()
+    };
+    assert_eq!(run(), run());
+}
+
+#[test]
+fn the_go2_expert_trots_and_jumps_on_it() {
+    let desc = robot("go2");
+    let cfg = ExpertConfig::for_robot(&desc).unwrap();
+    for (gait, vx) in [(Gait::trot(), 0.3), (Gait::jump(), 0.2)] {
+        let ep = ExpertEpisode {
+            gait: gait.clone(),
+            cmd: VelocityCommand {
+                vx,
+                vy: 0.0,
+                yaw_rate: 0.0,
+            },
+            seconds: 3.0,
+            switches: Vec::new(),
+            pushes: Vec::new(),
+        };
+        let r = run_expert_episode(&desc, &cfg, &native(), &ep).unwrap();
+        assert!(r.survived, "{r:?}");
+        assert!((r.mean_velocity[0] - vx).abs() < 0.1, "{r:?}");
+    }
+}
+
+#[test]
+fn the_bolt_expert_walks_and_runs_on_it() {
+    let desc = robot("bolt");
+    for (gait, vx) in [(BipedGait::Walk, 0.3), (BipedGait::Run, 0.3)] {
+        let mut sim = Simulator::new(desc.clone(), native()).unwrap();
+        sim.set_state(&desc.nominal_q(), &DVector::zeros(desc.model.nv()))
+            .unwrap();
+        let sched = vec![GaitCommand {
+            t: 0.0,
+            gait,
+            vx,
+            vy: 0.0,
+        }];
+        let mut ex = BipedDcmExpert::new(&desc, BipedExpertOptions::default(), sched).unwrap();
+        let opts = EpisodeOptions {
+            seconds: 5.0,
+            control_dt: desc.control_dt,
+            limits: TerminationLimits::from_description(&desc),
+            ..EpisodeOptions::default()
+        };
+        let out = run_episode(&mut sim, &mut ex, &opts).unwrap();
+        assert!(
+            out.survived(),
+            "{gait:?} fell at {} s: {:?}",
+            out.survived_s,
+            out.termination
+        );
+        assert!(
+            (out.mean_velocity[0] - vx).abs() < 0.15,
+            "{gait:?} mean vx {}",
+            out.mean_velocity[0]
+        );
+    }
+}
