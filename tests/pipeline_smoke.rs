@@ -315,9 +315,9 @@ fn online_state_features_equal_the_dataset_columns_the_policy_trains_on() {
 }
 
 #[test]
-fn the_native_backend_runs_the_whole_dag_under_its_own_keys() {
+fn each_physics_backend_runs_the_whole_dag_under_its_own_keys() {
     let dir = tempfile::tempdir().unwrap();
-    let rapier = run(dir.path(), &[]);
+    let rapier = run(dir.path(), &["--set", "sim.backend=\"rapier\""]);
     assert!(rapier.contains("0 failed"), "{rapier}");
     let native = run(dir.path(), &["--set", "sim.backend=\"native\""]);
     assert!(native.contains("0 failed"), "{native}");
