@@ -1,9 +1,7 @@
 //! The hot path (FK, frame Jacobian, J̇v, CRBA, RNEA, nle, gravity) allocates nothing once the
 //! workspace exists. A counting global allocator watches this test binary (one test only).
 
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use gaitlab::robot::{
     crba, forward_kinematics, forward_kinematics_velocity, frame_classical_acceleration,
@@ -12,19 +10,9 @@ use gaitlab::robot::{
 };
 use nalgebra::{DMatrix, DVector};
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+#[path = "common/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::{allocations, Counting};
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
@@ -47,7 +35,7 @@ fn hot_path_does_not_allocate() {
         .iter()
         .map(|n| model.frame_id(n).unwrap())
         .collect();
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = allocations();
     let mut checksum = 0.0;
     for _ in 0..10 {
         forward_kinematics(&model, &mut data, &q);
@@ -66,7 +54,7 @@ fn hot_path_does_not_allocate() {
         integrate_into(&model, &q, &v, &mut q_next);
         checksum += q_next[0];
     }
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let after = allocations();
     assert!(checksum.is_finite());
     assert_eq!(
         after - before,
