@@ -62,7 +62,9 @@ fn biped_smoke_runs_collect_train_eval_and_plot() {
         for ((m, z), t) in mode.iter().zip(&z).zip(&tts) {
             assert!((0.0..1.0).contains(t), "time to switch {t}");
             if *m == 1.0 {
-                assert!(*z < -0.15, "touchdown target z {z} in the base frame");
+                // Base frame, not world (where a touchdown is at z ≈ 0): well below the base,
+                // by less than the nominal 0.3 m when a push or restart has crouched it.
+                assert!(*z < -0.10, "touchdown target z {z} in the base frame");
             }
         }
     }
