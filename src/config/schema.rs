@@ -37,6 +37,10 @@ pub struct Config {
     /// `[train]`: the behaviour-cloning optimiser.
     #[serde(default)]
     pub train: TrainSection,
+    /// `[dagger]`: expert relabelling rounds after behaviour cloning (default: none, plain BC
+    /// as in the paper).
+    #[serde(default)]
+    pub dagger: Option<DaggerSection>,
     /// `[[eval]]`: named evaluation grids (default: none).
     #[serde(default)]
     pub eval: Vec<EvalGrid>,
@@ -753,6 +757,110 @@ impl Default for TrainSection {
             val_fraction: default_val_fraction(),
             early_stopping_patience: None,
         }
+    }
+}
+
+/// How a DAgger round's policy starts training.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum DaggerInit {
+    /// Fresh weights on collect and every round so far (the textbook aggregate).
+    #[default]
+    Scratch,
+    /// The previous round's weights and normalisers, trained further on the aggregate.
+    FineTune,
+}
+
+/// `[dagger]`: after the BC policy (round 0), `rounds` times: run the current policy in closed
+/// loop with the expert alongside on the visited states, record the expert's action as the
+/// label, and train the next policy on collect and every round's data.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DaggerSection {
+    /// Relabelling rounds after the BC policy (required, at least 1).
+    pub rounds: u32,
+    /// Closed-loop episodes per round, per goal and seed (default 32).
+    #[serde(default = "default_dagger_episodes")]
+    pub episodes_per_round: u32,
+    /// Length of a round episode in s; a fall ends it early and its states up to the fall are
+    /// kept (default 10).
+    #[serde(default = "default_dagger_episode_s")]
+    pub episode_s: f64,
+    /// Expert share β of the applied torque per round, `β τ_expert + (1 − β) τ_policy`; round
+    /// k uses entry k − 1 and the last entry repeats (default `[0.0]`: the policy alone).
+    #[serde(default = "default_dagger_beta")]
+    pub beta: Vec<f64>,
+    /// How each round's policy starts (default `"scratch"`).
+    #[serde(default)]
+    pub init: DaggerInit,
+    /// Epochs of a `"fine_tune"` round (default: `[train] epochs`).
+    #[serde(default)]
+    pub fine_tune_epochs: Option<u32>,
+    /// Goals that get rounds (default: every `[goals]` entry).
+    #[serde(default)]
+    pub goals: Vec<String>,
+    /// Forward velocity range of the round episodes (default: `[rollout] vx`).
+    #[serde(default)]
+    pub vx: Option<[f64; 2]>,
+    /// Lateral velocity range (default: `[rollout] vy`).
+    #[serde(default)]
+    pub vy: Option<[f64; 2]>,
+    /// Gait weights (default: `[rollout] gaits`); segments and durations follow `[rollout]`, so
+    /// a multi-segment rollout switches gaits in the round episodes too.
+    #[serde(default)]
+    pub gaits: Option<BTreeMap<String, f64>>,
+    /// Whether `[rollout.pushes]` pushes the robot during round episodes (default true).
+    #[serde(default = "default_true")]
+    pub pushes: bool,
+    /// Evaluate every round's policy on the eval grids (the learning curve in the report);
+    /// false evaluates the BC policy and the last round only (default true).
+    #[serde(default = "default_true")]
+    pub eval_every_round: bool,
+}
+
+fn default_dagger_episodes() -> u32 {
+    32
+}
+fn default_dagger_episode_s() -> f64 {
+    10.0
+}
+fn default_dagger_beta() -> Vec<f64> {
+    vec![0.0]
+}
+fn default_true() -> bool {
+    true
+}
+
+impl DaggerSection {
+    /// β of round `k` (1-based): entry k − 1, the last entry for later rounds.
+    pub fn beta_of(&self, round: u32) -> f64 {
+        let i = (round.max(1) - 1) as usize;
+        self.beta
+            .get(i)
+            .or(self.beta.last())
+            .copied()
+            .unwrap_or(0.0)
+    }
+
+    /// Whether goal `name` gets rounds.
+    pub fn applies_to(&self, name: &str) -> bool {
+        self.goals.is_empty() || self.goals.iter().any(|g| g == name)
+    }
+
+    /// The `[rollout]` section with this section's command overrides: what round episodes
+    /// sample their segments from.
+    pub fn episode_distribution(&self, rollout: &RolloutSection) -> RolloutSection {
+        let mut r = rollout.clone();
+        if let Some(vx) = self.vx {
+            r.vx = vx;
+        }
+        if let Some(vy) = self.vy {
+            r.vy = vy;
+        }
+        if let Some(g) = &self.gaits {
+            r.gaits = g.clone();
+        }
+        r
     }
 }
 

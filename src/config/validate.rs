@@ -159,7 +159,82 @@ impl Validate for Config {
                 );
             }
         }
+        if let Some(d) = &self.dagger {
+            let mut dc = c.at("dagger");
+            d.validate(&mut dc);
+            for (i, g) in d.goals.iter().enumerate() {
+                let known: Vec<&str> = self.goals.keys().map(String::as_str).collect();
+                dc.at("goals").check(
+                    self.goals.contains_key(g),
+                    &i.to_string(),
+                    format!("a goal of [goals] ({})", known.join(", ")),
+                    format!("{g:?}"),
+                );
+            }
+            dc.check(
+                !self.goals.is_empty(),
+                "",
+                "at least one [goals] entry to run rounds for",
+                "no goals",
+            );
+            if let Some(gaits) = &d.gaits {
+                // The policies' gait one-hot is over the rollout's gaits.
+                let known: Vec<&str> = self.rollout.gaits.keys().map(String::as_str).collect();
+                for g in gaits.keys() {
+                    dc.at("gaits").check(
+                        self.rollout.gaits.contains_key(g),
+                        g,
+                        format!("a gait of [rollout] gaits ({})", known.join(", ")),
+                        format!("{g:?}"),
+                    );
+                }
+            }
+        }
         self.plot.validate(&mut c.at("plot"));
+    }
+}
+
+/// Rounds a DAgger section may ask for: round k's rollout ids start at k × 10^8 (u32).
+pub const MAX_DAGGER_ROUNDS: u32 = 40;
+
+impl Validate for DaggerSection {
+    fn validate(&self, c: &mut Checker<'_>) {
+        c.check(
+            (1..=MAX_DAGGER_ROUNDS).contains(&self.rounds),
+            "rounds",
+            format!("1 to {MAX_DAGGER_ROUNDS} rounds"),
+            self.rounds,
+        );
+        c.check(
+            self.episodes_per_round >= 1,
+            "episodes_per_round",
+            "at least 1 episode",
+            self.episodes_per_round,
+        );
+        c.positive("episode_s", self.episode_s);
+        c.check(
+            !self.beta.is_empty(),
+            "beta",
+            "at least one expert share",
+            "[]",
+        );
+        for (i, b) in self.beta.iter().enumerate() {
+            c.at("beta").probability(&i.to_string(), *b);
+        }
+        if let Some(e) = self.fine_tune_epochs {
+            c.check(e >= 1, "fine_tune_epochs", "at least 1 epoch", e);
+        }
+        for (key, r) in [("vx", self.vx), ("vy", self.vy)] {
+            if let Some(r) = r {
+                c.range(key, r);
+            }
+        }
+        if let Some(g) = &self.gaits {
+            c.check(!g.is_empty(), "gaits", "at least one gait", "{}");
+            for (name, w) in g {
+                c.at("gaits").positive(name, *w);
+            }
+        }
     }
 }
 

@@ -26,7 +26,7 @@ pub use schema::{
     PdGains, SchemaSpec,
 };
 pub use sidecar::{DatasetSidecar, FORMAT, FORMAT_VERSION, PARQUET_FILE, SIDECAR_FILE};
-pub use writer::{DatasetWriter, WrittenDataset};
+pub use writer::{ConstantColumn, DatasetWriter, WrittenDataset};
 
 use std::path::PathBuf;
 

@@ -110,11 +110,23 @@ impl Dataset {
             .into_iter()
             .map(|s| s.as_str())
             .collect();
-        if names != self.schema.names() {
+        // Columns a producer declared after the schema's (a DAgger round's `round`), in any
+        // order; readers of the schema's columns ignore them.
+        let declared: Vec<&str> = self
+            .sidecar
+            .attributes
+            .get("extra_columns")
+            .and_then(|v| v.as_object())
+            .map(|m| m.keys().map(String::as_str).collect())
+            .unwrap_or_default();
+        let n = self.schema.names().len();
+        let trailing_declared =
+            names.len() == n + declared.len() && names[n..].iter().all(|c| declared.contains(c));
+        if names[..n.min(names.len())] != self.schema.names()[..] || !trailing_declared {
             let extra: Vec<&str> = names
                 .iter()
                 .copied()
-                .filter(|n| self.schema.column(n).is_none())
+                .filter(|n| self.schema.column(n).is_none() && !declared.contains(n))
                 .collect();
             let detail = if extra.is_empty() {
                 "columns are out of schema order".to_string()

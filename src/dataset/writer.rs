@@ -290,9 +290,28 @@ impl DatasetWriter {
     /// Writes `dir/samples.parquet` and `dir/dataset.json` (creating `dir`); each file is written
     /// to a temporary name and renamed, so a reader never sees half a dataset.
     pub fn finish(self, dir: &Path) -> Result<WrittenDataset, DatasetError> {
+        self.finish_with(dir, &[])
+    }
+
+    /// [`finish`](Self::finish) with extra columns after the schema's, each one value for
+    /// every row (a DAgger round's number and expert share); the sidecar's attributes list
+    /// them under `extra_columns`. Readers of the schema's columns ignore them.
+    pub fn finish_with(
+        mut self,
+        dir: &Path,
+        extra: &[(&str, ConstantColumn)],
+    ) -> Result<WrittenDataset, DatasetError> {
         std::fs::create_dir_all(dir).map_err(|e| DatasetError::io(dir, e))?;
         let rows = self.len();
         let rollouts = self.rollouts.len();
+        if !extra.is_empty() {
+            let listed: serde_json::Map<String, serde_json::Value> = extra
+                .iter()
+                .map(|(name, c)| (name.to_string(), c.to_json()))
+                .collect();
+            self.attributes
+                .insert("extra_columns".into(), serde_json::Value::Object(listed));
+        }
         let sidecar = DatasetSidecar::new(
             &self.schema,
             rows as u64,
@@ -301,6 +320,12 @@ impl DatasetWriter {
         );
         let json = sidecar.to_json();
         let mut frame = self.into_frame()?;
+        for (name, c) in extra {
+            let col = c.column(name, rows);
+            frame
+                .with_column(col)
+                .map_err(|e| DatasetError::polars(dir, e))?;
+        }
 
         let parquet = dir.join(PARQUET_FILE);
         let tmp = dir.join(format!("{PARQUET_FILE}.tmp"));
@@ -340,4 +365,30 @@ fn rollout_order(rollout: &[u32]) -> Option<Vec<usize>> {
     let mut order: Vec<usize> = (0..rollout.len()).collect();
     order.sort_by_key(|&i| rollout[i]);
     Some(order)
+}
+
+/// One value for every row of an extra dataset column.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ConstantColumn {
+    /// An unsigned integer column.
+    U32(u32),
+    /// A float column.
+    F64(f64),
+}
+
+impl ConstantColumn {
+    fn column(&self, name: &str, rows: usize) -> Column {
+        let name = PlSmallStr::from(name);
+        match *self {
+            ConstantColumn::U32(v) => UInt32Chunked::from_vec(name, vec![v; rows]).into_column(),
+            ConstantColumn::F64(v) => Float64Chunked::from_vec(name, vec![v; rows]).into_column(),
+        }
+    }
+
+    fn to_json(self) -> serde_json::Value {
+        match self {
+            ConstantColumn::U32(v) => serde_json::json!(v),
+            ConstantColumn::F64(v) => serde_json::json!(v),
+        }
+    }
 }

@@ -7,6 +7,7 @@ use std::sync::Arc;
 
 use crate::config::schema::{ExpertKind, ExpertSection};
 use crate::expert::biped::{BipedDcmExpert, BipedGait};
+use crate::expert::quadruped::foothold::VelocityCommand;
 use crate::expert::quadruped::planner::{quadruped_gait, switches_from_plan, ContactPlanner};
 use crate::expert::{biped_expert, build_planner, BuildError};
 use crate::goal::FootSwitch;
@@ -68,6 +69,20 @@ impl GoalPlanner {
             }
         }
         Ok(())
+    }
+
+    /// Sets the commanded velocity the plan follows from the next update.
+    pub fn set_command(&mut self, command: [f64; 3]) {
+        match self {
+            GoalPlanner::Quadruped(p) => p.set_command(VelocityCommand {
+                vx: command[0],
+                vy: command[1],
+                yaw_rate: command[2],
+            }),
+            GoalPlanner::Biped { expert, .. } => {
+                crate::expert::Expert::set_command(expert.as_mut(), command)
+            }
+        }
     }
 
     /// Advances the plan to `state`.

@@ -106,6 +106,21 @@ impl PolicyController {
         })
     }
 
+    /// Changes the commanded velocity (the velocity block and the planner's) from the next
+    /// tick: a DAgger episode follows its segments' commands.
+    pub fn set_command(&mut self, command: [f64; 3]) {
+        self.command = command;
+        self.planner.set_command(command);
+    }
+
+    /// Requests a gait switch at `t` (the planner switches at its next cycle boundary).
+    pub fn request_switch(&mut self, t: f64, gait: &str) -> Result<(), PolicyControllerError> {
+        let nf = self.switches.len();
+        self.planner
+            .request_switch(t, gait, nf)
+            .map_err(PolicyControllerError::Gait)
+    }
+
     /// The observation of the last tick (for tests and debugging).
     pub fn observation(&self) -> &[f64] {
         &self.obs

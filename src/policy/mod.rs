@@ -33,7 +33,7 @@ pub use layout::{ActionKind, FeatureGroup, InputLayout, OutputLayout};
 pub use mlp::dfdx_forward;
 pub use normaliser::Normaliser;
 pub use training::{
-    split_by_rollout, train, train_with_progress, BcDataset, EpochRecord, LossKind, NetworkConfig,
-    RolloutSplit, TrainConfig, TrainingMetadata, TrainingOutcome,
+    fine_tune_with_progress, split_by_rollout, train, train_with_progress, BcDataset, EpochRecord,
+    LossKind, NetworkConfig, RolloutSplit, TrainConfig, TrainingMetadata, TrainingOutcome,
 };
 pub use weights::{LayerWeights, MlpWeights};

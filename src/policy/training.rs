@@ -494,35 +494,102 @@ pub fn train_with_progress(
         .build()
         .map_err(|e| PolicyError::ThreadPool(e.to_string()))?;
     progress.set_length(config.epochs as u64);
-    pool.install(|| train_in_pool(data, input_layout, output_layout, network, config, progress))
+    let start = Start::Fresh {
+        input_layout,
+        output_layout,
+        network,
+    };
+    pool.install(|| train_in_pool(data, start, config, progress))
+}
+
+/// Continues training `from` (its weights and its normalisers, so its inputs keep their
+/// meaning) on `data` for `config.epochs` epochs: a DAgger round that fine-tunes. The split,
+/// batch order and dropout follow `config.seed` as in [`train_with_progress`].
+pub fn fine_tune_with_progress(
+    from: &PolicyCheckpoint,
+    data: &BcDataset,
+    config: &TrainConfig,
+    progress: &ProgressBar,
+) -> Result<TrainingOutcome, PolicyError> {
+    config.validate()?;
+    for (what, got, expected) in [
+        ("inputs", data.input_width(), from.input_layout.width()),
+        ("targets", data.action_width(), from.output_layout.width()),
+    ] {
+        if got != expected {
+            return Err(PolicyError::Layout(format!(
+                "dataset {what} are {got} wide, the policy being fine-tuned has {expected}"
+            )));
+        }
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(config.threads)
+        .build()
+        .map_err(|e| PolicyError::ThreadPool(e.to_string()))?;
+    progress.set_length(config.epochs as u64);
+    pool.install(|| train_in_pool(data, Start::From(from), config, progress))
+}
+
+/// Where training starts: fresh weights and normalisers fitted to the data, or a checkpoint.
+#[derive(Clone, Copy)]
+enum Start<'a> {
+    Fresh {
+        input_layout: &'a InputLayout,
+        output_layout: &'a OutputLayout,
+        network: &'a NetworkConfig,
+    },
+    From(&'a PolicyCheckpoint),
 }
 
 fn train_in_pool(
     data: &BcDataset,
-    input_layout: &InputLayout,
-    output_layout: &OutputLayout,
-    network: &NetworkConfig,
+    from: Start<'_>,
     config: &TrainConfig,
     progress: &ProgressBar,
 ) -> Result<TrainingOutcome, PolicyError> {
     let start = Instant::now();
     let (d, a) = (data.input_width(), data.action_width());
     let split = split_by_rollout(data.rollout_ids(), config.validation_fraction, config.seed)?;
-    let input_norm = Normaliser::fit(
-        data.inputs(),
-        &input_layout.raw_mask(),
-        &split.train_rows,
-        config.std_floor,
-    )?;
-    let target_norm = if config.normalise_targets {
-        Normaliser::fit(
-            data.targets(),
-            &vec![false; a],
-            &split.train_rows,
-            config.std_floor,
-        )?
-    } else {
-        Normaliser::identity(a)
+    let (input_layout, output_layout, network, input_norm, target_norm, init) = match from {
+        Start::Fresh {
+            input_layout,
+            output_layout,
+            network,
+        } => {
+            let input_norm = Normaliser::fit(
+                data.inputs(),
+                &input_layout.raw_mask(),
+                &split.train_rows,
+                config.std_floor,
+            )?;
+            let target_norm = if config.normalise_targets {
+                Normaliser::fit(
+                    data.targets(),
+                    &vec![false; a],
+                    &split.train_rows,
+                    config.std_floor,
+                )?
+            } else {
+                Normaliser::identity(a)
+            };
+            let init = MlpWeights::init(d, &network.hidden, a, config.seed)?;
+            (
+                input_layout,
+                output_layout,
+                network.clone(),
+                input_norm,
+                target_norm,
+                init,
+            )
+        }
+        Start::From(c) => (
+            &c.input_layout,
+            &c.output_layout,
+            c.metadata.network.clone(),
+            c.input_normaliser.clone(),
+            c.target_normaliser.clone(),
+            c.weights.clone(),
+        ),
     };
     // Rows are normalised per batch rather than copied up front: no second copy of the data.
     let xs = Normalised {
@@ -536,7 +603,6 @@ fn train_in_pool(
         norm: &target_norm,
     };
 
-    let init = MlpWeights::init(d, &network.hidden, a, config.seed)?;
     let mut net = DfdxMlp::new(
         &init,
         AdamSettings {
@@ -610,7 +676,7 @@ fn train_in_pool(
         None => net.weights()?,
     };
     let metadata = TrainingMetadata {
-        network: network.clone(),
+        network,
         train: config.clone(),
         epochs_run: curve.len(),
         stopped_early,

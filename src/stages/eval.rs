@@ -25,6 +25,7 @@ use crate::stages::sim_options::sim_options;
 use super::collect::{dataset_gaits, dataset_schema};
 use super::policy_io::goal_blocks;
 use super::robot_inputs::{load_robot, RobotSource};
+use super::rounds::{rounds_of, train_id};
 use super::table::{Table, Values};
 use super::train::POLICY_DIR;
 
@@ -37,6 +38,8 @@ enum Driver {
         goal: GoalSpec,
         seed: u64,
         action: ActionKind,
+        /// DAgger round of the policy (0: behaviour cloning).
+        round: u32,
     },
 }
 
@@ -76,9 +79,19 @@ impl EvalStage {
                 robot.remove("observation");
             }
         }
-        if let Driver::Policy { name, action, .. } = &driver {
+        if let Driver::Policy {
+            name,
+            action,
+            round,
+            ..
+        } = &driver
+        {
             params["policy"] = json!(name);
             params["network"] = json!({ "action": action });
+            // Round 0 keeps the key of an experiment without [dagger].
+            if *round > 0 {
+                params["round"] = json!(round);
+            }
         }
         Ok(Self {
             params,
@@ -152,11 +165,39 @@ pub fn build_policy_controller(
     gaits: &[String],
     spec: &EpisodeSpec,
 ) -> Result<(PolicyController, Actuation), String> {
-    let cmd = [spec.vx, spec.vy, 0.0];
+    let start = PolicyStart {
+        gait: &spec.gait,
+        command: [spec.vx, spec.vy, 0.0],
+        switches: &spec.switches,
+    };
+    policy_controller(desc, expert, policy, blocks, action, gaits, &start)
+}
+
+/// Where a closed-loop policy starts: gait, command and the gait switches known in advance.
+pub struct PolicyStart<'a> {
+    /// Gait at the start.
+    pub gait: &'a str,
+    /// Commanded (vx, vy, yaw rate).
+    pub command: [f64; 3],
+    /// Gait switches (time, gait).
+    pub switches: &'a [(f64, String)],
+}
+
+/// [`build_policy_controller`] from an explicit start rather than an eval grid's episode.
+pub fn policy_controller(
+    desc: &Arc<RobotDescription>,
+    expert: &ExpertSection,
+    policy: Policy,
+    blocks: &[crate::goal::GoalBlock],
+    action: ActionKind,
+    gaits: &[String],
+    start: &PolicyStart<'_>,
+) -> Result<(PolicyController, Actuation), String> {
+    let cmd = start.command;
     // The planner publishes at least one switch per foot (the contact flags need it).
     let k = crate::goal::GoalBlock::contact_horizon(blocks).max(1);
     let planner =
-        GoalPlanner::build(desc, expert, &spec.gait, cmd, k).map_err(|e| e.to_string())?;
+        GoalPlanner::build(desc, expert, start.gait, cmd, k).map_err(|e| e.to_string())?;
     let schema = dataset_schema(desc, gaits, blocks).map_err(|e| e.to_string())?;
     let actuation = match action {
         ActionKind::Pd => Actuation::Pd {
@@ -171,7 +212,7 @@ pub fn build_policy_controller(
         &schema,
         blocks.to_vec(),
         cmd,
-        &spec.switches,
+        start.switches,
     )
     .map_err(|e| e.to_string())?;
     Ok((controller, actuation))
@@ -216,6 +257,10 @@ impl Stage for EvalStage {
             .map(|l| l.name.clone())
             .unwrap_or_default();
         let specs = expand_grid(&self.grid, &base);
+        let round = match &self.driver {
+            Driver::Policy { round, .. } => *round,
+            Driver::Expert => 0,
+        };
         let (policy, name, seed) = match &self.driver {
             Driver::Expert => (None, "expert".to_string(), 0u64),
             Driver::Policy { name, seed, .. } => {
@@ -281,6 +326,7 @@ impl Stage for EvalStage {
             .column("grid", Values::Str(vec![self.grid.name.clone(); n]))
             .column("policy", Values::Str(vec![name.clone(); n]))
             .column("seed", Values::U64(vec![seed; n]))
+            .column("round", Values::U32(vec![round; n]))
             .column(
                 "gait",
                 Values::Str(specs.iter().map(|s| s.gait.clone()).collect()),
@@ -381,26 +427,36 @@ pub fn instances(
             EvalStage::new(resolved, grid, Driver::Expert)?,
         ));
         for (policy, goal) in &cfg.goals {
+            let last = rounds_of(resolved, policy);
+            let every = cfg.dagger.as_ref().is_none_or(|d| d.eval_every_round);
+            // Round 0 (behaviour cloning) always; with [dagger], each round or the last.
+            let rounds: Vec<u32> = (0..=last)
+                .filter(|r| *r == 0 || *r == last || every)
+                .collect();
             for &seed in &cfg.experiment.seeds {
-                let train_id = format!("train/{policy}/seed{seed}");
-                if !made.iter().any(|i| i.id == train_id) {
-                    return Err(format!("eval needs {train_id}").into());
+                for &round in &rounds {
+                    let train = train_id(policy, seed, round);
+                    if !made.iter().any(|i| i.id == train) {
+                        return Err(format!("eval needs {train}").into());
+                    }
+                    let driver = Driver::Policy {
+                        name: policy.clone(),
+                        goal: goal.clone(),
+                        seed,
+                        action: cfg.network.action,
+                        round,
+                    };
+                    let id = match round {
+                        0 => format!("eval/{}/{policy}/seed{seed}", grid.name),
+                        r => format!("eval/{}/{policy}/seed{seed}/round{r}", grid.name),
+                    };
+                    out.push(
+                        StageInstance::new(id, EvalStage::new(resolved, grid, driver)?)
+                            .after(train)
+                            .after(expert_id.clone())
+                            .seed(seed),
+                    );
                 }
-                let driver = Driver::Policy {
-                    name: policy.clone(),
-                    goal: goal.clone(),
-                    seed,
-                    action: cfg.network.action,
-                };
-                out.push(
-                    StageInstance::new(
-                        format!("eval/{}/{policy}/seed{seed}", grid.name),
-                        EvalStage::new(resolved, grid, driver)?,
-                    )
-                    .after(train_id)
-                    .after(expert_id.clone())
-                    .seed(seed),
-                );
             }
         }
     }

@@ -1,12 +1,14 @@
-//! The pipeline's stages (collect, train, eval, plot): typed params and a run function each,
+//! The pipeline's stages (collect, train, dagger, eval, plot): typed params and a run function each,
 //! registered in order by [`register`].
 
 pub mod collect;
+pub mod dagger;
 pub mod eval;
 pub mod plot;
 pub mod policy_io;
 pub mod report;
 pub mod robot_inputs;
+pub mod rounds;
 mod seeds;
 pub mod sim_options;
 pub mod table;
@@ -23,6 +25,7 @@ pub fn register(pipeline: Pipeline) -> Pipeline {
     pipeline
         .stage("collect", collect::instances)
         .stage("train", train::instances)
+        .stage("dagger", dagger::instances)
         .stage("eval", eval::instances)
         .stage("plot", plot_instances)
 }

@@ -8,17 +8,18 @@ use std::path::Path;
 
 use serde_json::json;
 
-use crate::config::schema::{GoalSpec, Loss, NetworkSection, TrainSection};
+use crate::config::schema::{DaggerInit, GoalSpec, Loss, NetworkSection, TrainSection};
 use crate::config::Resolved;
-use crate::dataset::Dataset;
+use crate::dataset::{Dataset, DatasetSidecar, SIDECAR_FILE};
 use crate::engine::stage::{Stage, StageContext, StageError, StageInstance, Summary};
 use crate::policy::{
-    train_with_progress, BcDataset, LossKind, NetworkConfig, TrainConfig, DESCRIPTION_FILE,
-    WEIGHTS_FILE,
+    fine_tune_with_progress, train_with_progress, BcDataset, LossKind, NetworkConfig,
+    PolicyCheckpoint, TrainConfig, DESCRIPTION_FILE, WEIGHTS_FILE,
 };
 
 use super::collect::DATASET_DIR;
 use super::policy_io::{goal_blocks, input_columns, input_layout, output_columns};
+use super::rounds::ROUND_ID_BASE;
 use super::table::{Table, Values};
 
 /// Folder of the trained policy inside the stage output.
@@ -34,6 +35,9 @@ pub struct TrainStage {
     network: NetworkSection,
     train: TrainSection,
     seed: u64,
+    /// DAgger round (0: behaviour cloning on collect alone).
+    round: u32,
+    init: DaggerInit,
 }
 
 impl TrainStage {
@@ -54,7 +58,73 @@ impl TrainStage {
             network: cfg.network.clone(),
             train: cfg.train.clone(),
             seed,
+            round: 0,
+            init: DaggerInit::Scratch,
         })
+    }
+
+    /// The training after DAgger round `round` (≥ 1): on collect and the rounds' data
+    /// upstream, from scratch or fine-tuning the previous round's policy (also upstream).
+    pub fn round(
+        resolved: &Resolved,
+        policy: &str,
+        seed: u64,
+        round: u32,
+        init: DaggerInit,
+    ) -> Result<Self, StageError> {
+        let mut stage = Self::new(resolved, policy, seed)?;
+        stage.round = round;
+        stage.init = init;
+        stage.params["dagger"] = json!({ "round": round, "init": init });
+        if init == DaggerInit::FineTune {
+            if let Some(e) = resolved
+                .config
+                .dagger
+                .as_ref()
+                .and_then(|d| d.fine_tune_epochs)
+            {
+                stage.train.epochs = e;
+                stage.params["dagger"]["epochs"] = json!(e);
+            }
+        }
+        Ok(stage)
+    }
+
+    /// The training rows: collect's, then each upstream DAgger round's in upstream order.
+    fn training_data(
+        &self,
+        ctx: &StageContext<'_>,
+        names: &[&str],
+        action_cols: &[String],
+    ) -> Result<(BcDataset, usize), StageError> {
+        let collect = ctx
+            .upstream_of("collect")
+            .next()
+            .ok_or("train needs a collect stage upstream")?;
+        let mut dirs = vec![collect.dir.join(DATASET_DIR)];
+        dirs.extend(ctx.upstream_of("dagger").map(|u| u.dir.join(DATASET_DIR)));
+        let (mut x, mut y, mut rollout) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut n_rows, mut d, mut a) = (0, 0, 0);
+        for (i, dir) in dirs.iter().enumerate() {
+            let ds = Dataset::open(dir)?;
+            let (xi, ni, di) = ds.matrix::<f64, _>(names)?;
+            let (yi, _, ai) = ds.matrix::<f64, _>(action_cols)?;
+            let ids = ds.rollout_column()?;
+            // Round ids start at ROUND_ID_BASE; a collect reaching it would merge rollouts.
+            if i == 0 && ids.iter().any(|&r| r >= ROUND_ID_BASE) && dirs.len() > 1 {
+                return Err(format!(
+                    "collect rollout ids reach {ROUND_ID_BASE}, where DAgger round ids start; \
+                     use fewer than 100 000 nominal rollouts with [dagger]"
+                )
+                .into());
+            }
+            x.extend(xi);
+            y.extend(yi);
+            rollout.extend(ids.into_iter().map(u64::from));
+            n_rows += ni;
+            (d, a) = (di, ai);
+        }
+        Ok((BcDataset::new(x, d, y, a, rollout)?, n_rows))
     }
 }
 
@@ -81,17 +151,15 @@ impl Stage for TrainStage {
             .upstream_of("collect")
             .next()
             .ok_or("train needs a collect stage upstream")?;
-        let ds = Dataset::open(&collect.dir.join(DATASET_DIR))?;
-        let schema = ds.schema();
+        let (_, schema) = DatasetSidecar::read(&collect.dir.join(DATASET_DIR).join(SIDECAR_FILE))?;
+        let schema = &schema;
         let blocks = goal_blocks(&self.goal);
         let inputs = input_columns(schema, &blocks)?;
         let layout = input_layout(&inputs)?;
         let (action_cols, out_layout) = output_columns(schema, self.network.action)?;
         let names: Vec<&str> = inputs.iter().map(|(n, _)| n.as_str()).collect();
-        let (x, n_rows, d) = ds.matrix::<f64, _>(&names)?;
-        let (y, _, a) = ds.matrix::<f64, _>(&action_cols)?;
-        let rollout: Vec<u64> = ds.rollout_column()?.into_iter().map(u64::from).collect();
-        let data = BcDataset::new(x, d, y, a, rollout)?;
+        let (data, n_rows) = self.training_data(ctx, &names, &action_cols)?;
+        let a = data.action_width();
         let network = NetworkConfig {
             hidden: self.network.hidden.iter().map(|h| *h as usize).collect(),
         };
@@ -114,7 +182,16 @@ impl Stage for TrainStage {
             ..TrainConfig::default()
         };
         let bar = ctx.progress(config.epochs as u64, &format!("epochs ({n_rows} rows)"));
-        let outcome = train_with_progress(&data, &layout, &out_layout, &network, &config, &bar)?;
+        let outcome = match (self.init, ctx.upstream_of("train").next()) {
+            (DaggerInit::FineTune, Some(previous)) => {
+                let from = PolicyCheckpoint::load(&previous.dir.join(POLICY_DIR))?;
+                fine_tune_with_progress(&from, &data, &config, &bar)?
+            }
+            (DaggerInit::FineTune, None) if self.round > 0 => {
+                return Err("a fine-tuning round needs the previous round's train upstream".into())
+            }
+            _ => train_with_progress(&data, &layout, &out_layout, &network, &config, &bar)?,
+        };
         bar.finish_and_clear();
         outcome.checkpoint.save(&out.join(POLICY_DIR))?;
         let curve = &outcome.curve;
@@ -145,6 +222,7 @@ impl Stage for TrainStage {
         let info = json!({
             "policy": self.policy,
             "seed": self.seed,
+            "round": self.round,
             "blocks": blocks.iter().map(|b| b.name()).collect::<Vec<_>>(),
             "contact_horizon": self.goal.contact_horizon,
             "gaits": schema.gaits(),
@@ -159,7 +237,10 @@ impl Stage for TrainStage {
         });
         std::fs::write(out.join(TRAIN_INFO_FILE), serde_json::to_vec_pretty(&info)?)?;
         // The view gets a runnable copy: `gaitlab episode --controller policy --policy <dir>`.
-        let view = format!("policies/{}_seed{}", self.policy, self.seed);
+        let view = match self.round {
+            0 => format!("policies/{}_seed{}", self.policy, self.seed),
+            r => format!("policies/{}_seed{}_round{r}", self.policy, self.seed),
+        };
         // Wall time goes to the manifest (via `show`): outputs are a function of the key alone.
         let mut s = Summary::default()
             .metric("rows", n_rows as f64)

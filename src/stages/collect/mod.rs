@@ -5,7 +5,7 @@
 //! `collect.json` (kept/discarded rollout counts by reason, sampled segments).
 
 mod action_noise;
-mod recorder;
+pub(crate) mod recorder;
 mod rollout;
 pub mod segments;
 

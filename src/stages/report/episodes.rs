@@ -27,6 +27,8 @@ pub struct Episode {
     pub policy: String,
     /// Training seed (0 for the expert).
     pub seed: u64,
+    /// DAgger round of the policy (0: behaviour cloning, and the expert).
+    pub round: u32,
     /// Gait at the start of the episode.
     pub gait: String,
     /// Commanded forward velocity, m/s.
@@ -73,6 +75,7 @@ impl Episode {
             .cmp(&o.grid)
             .then_with(|| self.policy.cmp(&o.policy))
             .then_with(|| self.seed.cmp(&o.seed))
+            .then_with(|| self.round.cmp(&o.round))
             .then_with(|| self.gait.cmp(&o.gait))
             .then_with(|| self.vx.total_cmp(&o.vx))
             .then_with(|| self.vy.total_cmp(&o.vy))
@@ -106,6 +109,12 @@ pub fn read_episode_table(path: &Path) -> Result<Vec<Episode>, ReportError> {
     let v_expert_x = t.floats("v_expert_x")?;
     let v_expert_y = t.floats("v_expert_y")?;
     let scaled_error = t.floats("scaled_error")?;
+    // Tables written before DAgger existed have behaviour-cloning policies only.
+    let round = if t.has_column("round") {
+        t.unsigned("round")?
+    } else {
+        vec![0; t.height()]
+    };
     // Tables written before polar grids existed lack the command's polar form: derive it.
     let (cmd_speed, cmd_direction_deg) = if t.has_column("cmd_speed") {
         (t.floats("cmd_speed")?, t.floats("cmd_direction_deg")?)
@@ -144,6 +153,8 @@ pub fn read_episode_table(path: &Path) -> Result<Vec<Episode>, ReportError> {
             grid: grid[i].clone(),
             policy: policy[i].clone(),
             seed: seed[i],
+            round: u32::try_from(round[i])
+                .map_err(|_| bad(i, "round", format!("{} does not fit u32", round[i])))?,
             gait: gait[i].clone(),
             vx: vx[i],
             vy: vy[i],
@@ -198,6 +209,8 @@ pub fn episodes_frame(episodes: &[Episode]) -> Result<DataFrame, ReportError> {
         s("grid", |e| &e.grid),
         s("policy", |e| &e.policy),
         UInt64Chunked::from_vec("seed".into(), episodes.iter().map(|e| e.seed).collect())
+            .into_column(),
+        UInt32Chunked::from_vec("round".into(), episodes.iter().map(|e| e.round).collect())
             .into_column(),
         s("gait", |e| &e.gait),
         f("vx", |e| e.vx),

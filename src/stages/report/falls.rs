@@ -84,6 +84,7 @@ mod tests {
             grid: "walk".into(),
             policy: policy.into(),
             seed,
+            round: 0,
             gait: "walk".into(),
             vx: 0.5,
             vy: 0.0,

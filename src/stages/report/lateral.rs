@@ -172,6 +172,7 @@ mod tests {
             grid: "polar".into(),
             policy: policy.into(),
             seed: 0,
+            round: 0,
             gait: "walk".into(),
             vx,
             vy,

@@ -7,6 +7,7 @@ use crate::config::schema::Sweep;
 
 use super::bootstrap::{LEVEL, RESAMPLES};
 use super::claims::{ClaimCheck, ClaimsReport};
+use super::dagger_rounds::RoundRow;
 use super::falls::{FallRow, SHORT_HORIZON_S};
 use super::figures::{FigureKind, Figures};
 use super::params::ReportParams;
@@ -30,6 +31,8 @@ pub struct ReportContent<'a> {
     pub runs: &'a [TrainingRun],
     /// Survival at both horizons and termination reasons per (grid, policy).
     pub falls: &'a [FallRow],
+    /// DAgger's learning curve (empty without rounds).
+    pub rounds: &'a [RoundRow],
     /// Total episodes.
     pub n_episodes: usize,
 }
@@ -89,6 +92,7 @@ pub fn render_markdown(c: &ReportContent<'_>) -> String {
     configuration(&mut md, c);
     results(&mut md, c);
     falls(&mut md, c);
+    dagger_rounds(&mut md, c);
     figures(&mut md, c);
     claims(&mut md, c);
     training(&mut md, c);
@@ -313,6 +317,44 @@ fn falls(md: &mut String, c: &ReportContent<'_>) {
                 let _ = writeln!(md, "{line}");
             }
         }
+    }
+    let _ = writeln!(md);
+}
+
+fn dagger_rounds(md: &mut String, c: &ReportContent<'_>) {
+    if c.rounds.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "## DAgger rounds\n\nRound 0 is the behaviour-cloning policy; round k was trained on \
+         collect and the expert's labels of the states rounds 1..k's policies visited. The \
+         tables above and the figures show each policy's last round. Expert labels: training \
+         rows, mean over seeds; brackets: {:.0} % intervals over seeds and episodes.\n",
+        100.0 * LEVEL
+    );
+    let _ = writeln!(
+        md,
+        "| grid | policy | round | expert labels | episodes | survival T_max [%] | ε mean |\n\
+         |---|---|---|---|---|---|---|"
+    );
+    for r in c.rounds {
+        let labels = if r.labels.is_finite() {
+            format!("{:.0}", r.labels)
+        } else {
+            "n/a".to_string()
+        };
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} |",
+            cell(&r.grid),
+            cell(&c.catalog.style(&r.policy).label),
+            r.round,
+            labels,
+            r.n_episodes,
+            with_interval(r.survival.0, r.survival.1, r.survival.2, 100.0, 1),
+            with_interval(r.error.0, r.error.1, r.error.2, 1.0, 3),
+        );
     }
     let _ = writeln!(md);
 }

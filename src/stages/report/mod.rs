@@ -13,6 +13,7 @@
 pub mod bootstrap;
 pub mod claims;
 pub mod columns;
+pub mod dagger_rounds;
 pub mod episodes;
 pub mod error;
 pub mod falls;
@@ -77,15 +78,19 @@ pub fn render_report_detailed(
     out: &Path,
 ) -> Result<RenderedReport, ReportError> {
     let params = &inputs.params;
-    let episodes = load_all_episodes(&inputs.eval_dirs)?;
-    let runs = load_training_runs(&inputs.train_dirs)?;
+    let all_episodes = load_all_episodes(&inputs.eval_dirs)?;
+    let all_runs = load_training_runs(&inputs.train_dirs)?;
+    let rounds = dagger_rounds::round_rows(&all_episodes, &all_runs);
+    // With [dagger], every table, figure and claim is about each policy's last round.
+    let episodes = dagger_rounds::latest_round(&all_episodes);
+    let runs = dagger_rounds::latest_runs(&all_runs);
     let catalog = PolicyCatalog::new(&params.goals);
     std::fs::create_dir_all(out).map_err(|source| ReportError::Io {
         path: out.to_path_buf(),
         source,
     })?;
 
-    episodes::write_episodes(&episodes, &out.join("episodes_all"))?;
+    episodes::write_episodes(&all_episodes, &out.join("episodes_all"))?;
     let rows = summarize(&episodes, false);
     let by_policy = summarize(&episodes, true);
     summary::write_summary(&rows, &out.join("summary"))?;
@@ -110,6 +115,7 @@ pub fn render_report_detailed(
         claims: &claims,
         runs: &runs,
         falls: &falls::falls(&episodes),
+        rounds: &rounds,
         n_episodes: episodes.len(),
     });
     let report = out.join(REPORT_FILE);
@@ -119,7 +125,7 @@ pub fn render_report_detailed(
     })?;
 
     let mut summary = Summary::default()
-        .metric("episodes", episodes.len() as f64)
+        .metric("episodes", all_episodes.len() as f64)
         .metric(
             "figures",
             figures.figures.iter().map(|f| f.files.len()).sum::<usize>() as f64,

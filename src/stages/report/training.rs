@@ -29,6 +29,10 @@ pub struct TrainingRun {
     pub policy: String,
     /// Training seed.
     pub seed: u64,
+    /// DAgger round (0: behaviour cloning).
+    pub round: u32,
+    /// Expert-labelled rows it was trained on (`train.json` `rows`; absent in old outputs).
+    pub rows: Option<u64>,
     /// One entry per epoch, in file order.
     pub epochs: Vec<EpochLoss>,
 }
@@ -62,6 +66,18 @@ pub fn load_training_run(dir: &Path) -> Result<TrainingRun, ReportError> {
         .get("seed")
         .and_then(|s| s.as_u64())
         .ok_or_else(|| bad("expected an unsigned integer key `seed`".to_string()))?;
+    let round = match v.get("round") {
+        None => 0,
+        Some(r) => r
+            .as_u64()
+            .and_then(|r| u32::try_from(r).ok())
+            .ok_or_else(|| {
+                bad(format!(
+                    "expected `round` to be a small unsigned integer, got {r}"
+                ))
+            })?,
+    };
+    let rows = v.get("rows").and_then(|r| r.as_u64());
     let path = dir.join(CURVE_FILE);
     let t = Table::read_parquet(&path)?;
     let epoch = t.floats("epoch")?;
@@ -77,16 +93,23 @@ pub fn load_training_run(dir: &Path) -> Result<TrainingRun, ReportError> {
     Ok(TrainingRun {
         policy,
         seed,
+        round,
+        rows,
         epochs,
     })
 }
 
-/// Every training run, sorted by (policy, seed).
+/// Every training run, sorted by (policy, seed, round).
 pub fn load_training_runs(dirs: &[PathBuf]) -> Result<Vec<TrainingRun>, ReportError> {
     let mut runs = dirs
         .iter()
         .map(|d| load_training_run(d.as_path()))
         .collect::<Result<Vec<_>, _>>()?;
-    runs.sort_by(|a, b| a.policy.cmp(&b.policy).then(a.seed.cmp(&b.seed)));
+    runs.sort_by(|a, b| {
+        a.policy
+            .cmp(&b.policy)
+            .then(a.seed.cmp(&b.seed))
+            .then(a.round.cmp(&b.round))
+    });
     Ok(runs)
 }

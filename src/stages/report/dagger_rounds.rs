@@ -1,0 +1,197 @@
+//! DAgger in the report: the rest of the report reads each policy's last round (what
+//! `[dagger]` produces), and the learning curve gives survival and ε per round against the
+//! expert labels that round's policy was trained on.
+
+use std::collections::BTreeMap;
+
+use super::bootstrap::mean_intervals;
+use super::episodes::Episode;
+use super::training::TrainingRun;
+
+/// (survived, ε) per episode, by training seed.
+type BySeed = BTreeMap<u64, Vec<[f64; 2]>>;
+
+/// One point of the learning curve: a policy's round on one grid, over every seed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RoundRow {
+    /// Eval grid.
+    pub grid: String,
+    /// Goal name.
+    pub policy: String,
+    /// Round (0: behaviour cloning).
+    pub round: u32,
+    /// Expert-labelled rows the round's policy was trained on, mean over seeds (NaN when the
+    /// training runs are not upstream).
+    pub labels: f64,
+    /// Episodes.
+    pub n_episodes: usize,
+    /// Share that lasted T_max with its 95 % interval.
+    pub survival: (f64, f64, f64),
+    /// Mean ε with its 95 % interval.
+    pub error: (f64, f64, f64),
+}
+
+/// The episodes of each policy's last round (the expert and policies without rounds as
+/// they are).
+pub fn latest_round(episodes: &[Episode]) -> Vec<Episode> {
+    let mut last: BTreeMap<&str, u32> = BTreeMap::new();
+    for e in episodes {
+        let r = last.entry(e.policy.as_str()).or_insert(0);
+        *r = (*r).max(e.round);
+    }
+    episodes
+        .iter()
+        .filter(|e| last.get(e.policy.as_str()) == Some(&e.round))
+        .cloned()
+        .collect()
+}
+
+/// Each policy's training runs of its last round.
+pub fn latest_runs(runs: &[TrainingRun]) -> Vec<TrainingRun> {
+    let mut last: BTreeMap<&str, u32> = BTreeMap::new();
+    for r in runs {
+        let x = last.entry(r.policy.as_str()).or_insert(0);
+        *x = (*x).max(r.round);
+    }
+    runs.iter()
+        .filter(|r| last.get(r.policy.as_str()) == Some(&r.round))
+        .cloned()
+        .collect()
+}
+
+/// The learning curve, sorted by grid, policy and round; empty when no episode comes from a
+/// round after behaviour cloning.
+pub fn round_rows(episodes: &[Episode], runs: &[TrainingRun]) -> Vec<RoundRow> {
+    let with_rounds: Vec<&str> = episodes
+        .iter()
+        .filter(|e| e.round > 0)
+        .map(|e| e.policy.as_str())
+        .collect();
+    if with_rounds.is_empty() {
+        return Vec::new();
+    }
+    let mut groups: BTreeMap<(String, String, u32), BySeed> = BTreeMap::new();
+    for e in episodes
+        .iter()
+        .filter(|e| with_rounds.contains(&e.policy.as_str()))
+    {
+        let survived = if e.survived() { 1.0 } else { 0.0 };
+        groups
+            .entry((e.grid.clone(), e.policy.clone(), e.round))
+            .or_default()
+            .entry(e.seed)
+            .or_default()
+            .push([survived, e.scaled_error]);
+    }
+    groups
+        .into_iter()
+        .map(|((grid, policy, round), by_seed)| {
+            let clusters: Vec<Vec<[f64; 2]>> = by_seed.values().cloned().collect();
+            let name = format!("dagger\u{1f}{grid}\u{1f}{policy}\u{1f}{round}");
+            let [s_ci, e_ci] = mean_intervals(&clusters, &name);
+            let all: Vec<[f64; 2]> = clusters.iter().flatten().copied().collect();
+            let mean = |i: usize| {
+                let v: Vec<f64> = all.iter().map(|x| x[i]).filter(|x| x.is_finite()).collect();
+                v.iter().sum::<f64>() / v.len().max(1) as f64
+            };
+            let rows: Vec<f64> = runs
+                .iter()
+                .filter(|r| r.policy == policy && r.round == round && by_seed.contains_key(&r.seed))
+                .filter_map(|r| r.rows.map(|n| n as f64))
+                .collect();
+            let labels = if rows.is_empty() {
+                f64::NAN
+            } else {
+                rows.iter().sum::<f64>() / rows.len() as f64
+            };
+            RoundRow {
+                n_episodes: all.len(),
+                survival: (mean(0), s_ci.0, s_ci.1),
+                error: (mean(1), e_ci.0, e_ci.1),
+                labels,
+                grid,
+                policy,
+                round,
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ep(policy: &str, round: u32, seed: u64, t_surv: f64) -> Episode {
+        Episode {
+            grid: "g".into(),
+            policy: policy.into(),
+            seed,
+            round,
+            gait: "walk".into(),
+            vx: 0.0,
+            vy: 0.0,
+            episode: 0,
+            in_distribution: true,
+            switching: false,
+            t_surv,
+            t_max: 10.0,
+            termination: String::new(),
+            v_policy_x: 0.0,
+            v_policy_y: 0.0,
+            v_expert_x: 0.0,
+            v_expert_y: 0.0,
+            scaled_error: 0.1 * round as f64,
+            cmd_speed: 0.0,
+            cmd_direction_deg: 0.0,
+        }
+    }
+
+    #[test]
+    fn the_report_reads_each_policys_last_round() {
+        let eps = vec![
+            ep("expert", 0, 0, 10.0),
+            ep("con", 0, 0, 2.0),
+            ep("con", 1, 0, 5.0),
+            ep("con", 2, 0, 10.0),
+            ep("vel_gait", 0, 0, 3.0),
+        ];
+        let latest = latest_round(&eps);
+        let kept: Vec<(&str, u32)> = latest
+            .iter()
+            .map(|e| (e.policy.as_str(), e.round))
+            .collect();
+        assert_eq!(kept, vec![("expert", 0), ("con", 2), ("vel_gait", 0)]);
+    }
+
+    #[test]
+    fn the_curve_has_one_point_per_round_with_its_labels() {
+        let eps = vec![
+            ep("con", 0, 0, 2.0),
+            ep("con", 0, 1, 10.0),
+            ep("con", 1, 0, 10.0),
+            ep("con", 1, 1, 10.0),
+            ep("vel_gait", 0, 0, 3.0),
+        ];
+        let run = |round: u32, seed: u64, rows: u64| TrainingRun {
+            policy: "con".into(),
+            seed,
+            round,
+            rows: Some(rows),
+            epochs: Vec::new(),
+        };
+        let runs = vec![
+            run(0, 0, 100),
+            run(0, 1, 100),
+            run(1, 0, 150),
+            run(1, 1, 170),
+        ];
+        let rows = round_rows(&eps, &runs);
+        assert_eq!(rows.len(), 2, "vel_gait has no rounds: {rows:?}");
+        assert_eq!((rows[0].round, rows[0].labels), (0, 100.0));
+        assert_eq!((rows[1].round, rows[1].labels), (1, 160.0));
+        assert!((rows[0].survival.0 - 0.5).abs() < 1e-12);
+        assert!((rows[1].survival.0 - 1.0).abs() < 1e-12);
+        assert!((rows[1].error.0 - 0.1).abs() < 1e-12);
+        assert!(round_rows(&eps[..2], &runs).is_empty());
+    }
+}
