@@ -55,6 +55,20 @@ fn rows_of(ds: &Dataset, rollout: u32, columns: &[String]) -> Vec<Vec<f64>> {
         .collect()
 }
 
+/// A round's `dagger.json` and its episode 0's first segment (vx, vy, gait).
+fn first_segment(round: &Path) -> (serde_json::Value, (f64, f64, String)) {
+    let info: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(round.join("dagger.json")).expect("dagger.json"))
+            .expect("JSON");
+    let seg = &info["segments"][0][0];
+    let first = (
+        seg["vx"].as_f64().expect("vx"),
+        seg["vy"].as_f64().expect("vy"),
+        seg["gait"].as_str().expect("gait").to_string(),
+    );
+    (info, first)
+}
+
 fn go2() -> Arc<RobotDescription> {
     Arc::new(RobotDescription::load(Path::new("robots/go2")).expect("robots/go2 loads"))
 }
@@ -129,14 +143,7 @@ fn dagger_rounds_label_the_policys_own_states_with_the_experts_actions() {
         .all(|&r| r == ROUND_ID_BASE || r == ROUND_ID_BASE + 1));
 
     // Replay episode 0 of round 1 with the BC policy (round 0), outside the stage's code.
-    let info: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(round1.join("dagger.json")).unwrap()).unwrap();
-    let seg = &info["segments"][0][0];
-    let (vx, vy, gait) = (
-        seg["vx"].as_f64().unwrap(),
-        seg["vy"].as_f64().unwrap(),
-        seg["gait"].as_str().unwrap().to_string(),
-    );
+    let (_, (vx, vy, gait)) = first_segment(&round1);
     let resolved = gaitlab::config::load(Path::new(SMOKE_DAGGER), &[]).expect("config");
     let cfg = &resolved.config;
     let desc = go2();
@@ -242,15 +249,8 @@ fn beta_one_reproduces_the_experts_rollout() {
     assert!(log.contains("0 failed"), "{log}");
     let round1 = round_entry(dir.path(), "dagger", "dagger.json", 1);
     let ds = Dataset::open(&round1.join("dataset")).expect("round dataset");
-    let info: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(round1.join("dagger.json")).unwrap()).unwrap();
+    let (info, (vx, vy, gait)) = first_segment(&round1);
     assert_eq!(info["episodes_fallen"], 0, "{info}");
-    let seg = &info["segments"][0][0];
-    let (vx, vy, gait) = (
-        seg["vx"].as_f64().unwrap(),
-        seg["vy"].as_f64().unwrap(),
-        seg["gait"].as_str().unwrap().to_string(),
-    );
     let resolved = gaitlab::config::load(Path::new(SMOKE_DAGGER), &[]).expect("config");
     let cfg = &resolved.config;
     let desc = go2();

@@ -403,7 +403,7 @@ fn synthetic_run_writes_tables_figures_and_report() {
     assert_eq!(rendered.summary.metrics["episodes"], n_rows as f64);
     let csv = std::fs::read_to_string(out.join("episodes_all.csv")).unwrap();
     assert_eq!(csv.lines().count(), n_rows + 1);
-    assert!(csv.starts_with("grid,policy,seed,gait,vx,vy,episode,in_distribution,switching,"));
+    assert!(csv.starts_with("grid,policy,seed,round,gait,vx,vy,episode,in_distribution,switching,"));
 
     // Summary rows: one per distinct (grid, policy, gait, in_distribution).
     let keys: BTreeSet<(String, String, String, bool)> = all_rows(false)

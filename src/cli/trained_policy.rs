@@ -18,7 +18,7 @@ use crate::goal::GoalBlock;
 use crate::policy::Policy;
 use crate::robot::{RobotDescription, StateLayout};
 use crate::sim::{Actuation, Controller, RobotState};
-use crate::stages::eval::build_policy_controller;
+use crate::stages::eval::{policy_controller, PolicyStart};
 use crate::stages::train::{POLICY_DIR, TRAIN_INFO_FILE};
 
 /// The part of `train.json` needed to run the policy again.
@@ -116,14 +116,14 @@ impl TrainedPolicy {
             observed = Arc::new(d);
             &observed
         };
-        build_policy_controller(
+        policy_controller(
             desc,
             expert,
             self.policy.clone(),
             &self.blocks,
             self.action,
             &self.gaits,
-            spec,
+            &PolicyStart::of(spec),
         )
         .map_err(CliError::Input)
     }

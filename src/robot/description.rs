@@ -415,6 +415,15 @@ impl RobotDescription {
         })
     }
 
+    /// Name of the base (first) link, where pushes are applied; empty for a model without links.
+    pub fn base_link(&self) -> String {
+        self.model
+            .links()
+            .first()
+            .map(|l| l.name.clone())
+            .unwrap_or_default()
+    }
+
     /// The nominal configuration q0 (a copy).
     pub fn nominal_q(&self) -> DVector<f64> {
         self.q0.clone()

@@ -115,14 +115,14 @@ impl EvalStage {
         let mut options = sim_options(&self.sim);
         let mut controller: Box<dyn Controller> = match (&self.driver, policy) {
             (Driver::Policy { goal, action, .. }, Some(p)) => {
-                let (controller, actuation) = build_policy_controller(
+                let (controller, actuation) = policy_controller(
                     desc,
                     &self.expert,
                     p.clone(),
                     &goal_blocks(goal),
                     *action,
                     &self.gaits,
-                    spec,
+                    &PolicyStart::of(spec),
                 )?;
                 options.actuation = actuation;
                 Box::new(controller)
@@ -154,25 +154,6 @@ impl EvalStage {
     }
 }
 
-/// A policy in closed loop on `spec`'s command and gait switches, with its goal blocks built
-/// online by the expert's contact planner, and the actuation its actions need.
-pub fn build_policy_controller(
-    desc: &Arc<RobotDescription>,
-    expert: &ExpertSection,
-    policy: Policy,
-    blocks: &[crate::goal::GoalBlock],
-    action: ActionKind,
-    gaits: &[String],
-    spec: &EpisodeSpec,
-) -> Result<(PolicyController, Actuation), String> {
-    let start = PolicyStart {
-        gait: &spec.gait,
-        command: [spec.vx, spec.vy, 0.0],
-        switches: &spec.switches,
-    };
-    policy_controller(desc, expert, policy, blocks, action, gaits, &start)
-}
-
 /// Where a closed-loop policy starts: gait, command and the gait switches known in advance.
 pub struct PolicyStart<'a> {
     /// Gait at the start.
@@ -183,7 +164,19 @@ pub struct PolicyStart<'a> {
     pub switches: &'a [(f64, String)],
 }
 
-/// [`build_policy_controller`] from an explicit start rather than an eval grid's episode.
+impl<'a> PolicyStart<'a> {
+    /// The start of an eval grid's episode: its gait, command and switches.
+    pub fn of(spec: &'a EpisodeSpec) -> Self {
+        Self {
+            gait: &spec.gait,
+            command: [spec.vx, spec.vy, 0.0],
+            switches: &spec.switches,
+        }
+    }
+}
+
+/// A policy in closed loop from `start`, with its goal blocks built online by the expert's
+/// contact planner, and the actuation its actions need.
 pub fn policy_controller(
     desc: &Arc<RobotDescription>,
     expert: &ExpertSection,
@@ -250,13 +243,7 @@ impl Stage for EvalStage {
 
     fn run(&self, ctx: &StageContext<'_>, out: &Path) -> Result<Summary, StageError> {
         let desc = Arc::new(self.robot.load()?);
-        let base = desc
-            .model
-            .links()
-            .first()
-            .map(|l| l.name.clone())
-            .unwrap_or_default();
-        let specs = expand_grid(&self.grid, &base);
+        let specs = expand_grid(&self.grid, &desc.base_link());
         let round = match &self.driver {
             Driver::Policy { round, .. } => *round,
             Driver::Expert => 0,

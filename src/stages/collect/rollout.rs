@@ -250,12 +250,5 @@ fn sample_pushes(
     t_end: f64,
     rng: &mut ChaCha8Rng,
 ) -> Vec<Push> {
-    let p = &rollout.pushes;
-    let base = desc
-        .model
-        .links()
-        .first()
-        .map(|l| l.name.clone())
-        .unwrap_or_default();
-    crate::eval::grid::push_schedule(p, &base, t0, t_end, rng)
+    crate::eval::grid::push_schedule(&rollout.pushes, &desc.base_link(), t0, t_end, rng)
 }

@@ -177,15 +177,9 @@ impl DaggerStage {
         let mut sim =
             Simulator::new(desc.clone(), SimOptions::default()).map_err(|e| e.to_string())?;
         if self.pushes {
-            let base = desc
-                .model
-                .links()
-                .first()
-                .map(|l| l.name.clone())
-                .unwrap_or_default();
             let pushes = crate::eval::grid::push_schedule(
                 &self.distribution.pushes,
-                &base,
+                &desc.base_link(),
                 0.0,
                 self.episode_s,
                 &mut rng,
