@@ -18,6 +18,7 @@ use gaitlab::sim::{
 use gaitlab::stages::eval::{policy_controller, PolicyStart};
 use gaitlab::stages::policy_io::goal_blocks;
 use gaitlab::stages::rounds::ROUND_ID_BASE;
+use gaitlab::stages::sim_options::sim_options;
 
 mod common;
 use common::entries;
@@ -188,7 +189,7 @@ fn dagger_rounds_label_the_policys_own_states_with_the_experts_actions() {
         desc.clone(),
         SimOptions {
             actuation,
-            ..SimOptions::default()
+            ..sim_options(&cfg.sim)
         },
     )
     .expect("simulator");
@@ -283,7 +284,7 @@ fn beta_one_reproduces_the_experts_rollout() {
         tick: 0,
         states: Vec::new(),
     };
-    let mut sim = Simulator::new(desc.clone(), SimOptions::default()).expect("simulator");
+    let mut sim = Simulator::new(desc.clone(), sim_options(&cfg.sim)).expect("simulator");
     let opts = EpisodeOptions {
         seconds: 0.5,
         control_dt: desc.control_dt,

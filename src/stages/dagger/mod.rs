@@ -17,14 +17,17 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde_json::json;
 
-use crate::config::schema::{ActionKind, DaggerInit, ExpertSection, GoalSpec, RolloutSection};
+use crate::config::schema::{
+    ActionKind, DaggerInit, ExpertSection, GoalSpec, RolloutSection, SimSection,
+};
 use crate::config::Resolved;
 use crate::dataset::{ConstantColumn, DatasetSchema, DatasetSidecar, DatasetWriter, SIDECAR_FILE};
 use crate::engine::stage::{Stage, StageContext, StageError, StageInstance, Summary};
 use crate::expert::build_expert;
 use crate::policy::Policy;
 use crate::robot::RobotDescription;
-use crate::sim::{run_episode, EpisodeOptions, SimOptions, Simulator, TerminationLimits};
+use crate::sim::{run_episode, EpisodeOptions, Simulator, TerminationLimits};
+use crate::stages::sim_options::sim_options;
 
 use super::collect::recorder::Recorder;
 use super::collect::segments::{sample_segments, Segment};
@@ -45,6 +48,7 @@ pub struct DaggerStage {
     params: serde_json::Value,
     robot: RobotSource,
     expert: ExpertSection,
+    sim: SimSection,
     distribution: RolloutSection,
     goal: GoalSpec,
     action: ActionKind,
@@ -73,7 +77,7 @@ impl DaggerStage {
         let distribution = d.episode_distribution(&cfg.rollout);
         let beta = d.beta_of(round);
         // Only what this round does: more rounds later leave rounds 1..k cached.
-        let mut params = resolved.subset(&["robot", "expert"]);
+        let mut params = resolved.subset(&["robot", "expert", "sim"]);
         let (_, robot_files) = load_robot(resolved)?;
         params["robot_files"] = robot_files;
         params["distribution"] = serde_json::to_value(&distribution)?;
@@ -90,6 +94,7 @@ impl DaggerStage {
             params,
             robot: RobotSource::of(resolved),
             expert: cfg.expert.clone(),
+            sim: cfg.sim.clone(),
             distribution,
             goal,
             action: cfg.network.action,
@@ -175,7 +180,7 @@ impl DaggerStage {
         );
         // Torques are mixed by the driver; the simulator applies them as they are.
         let mut sim =
-            Simulator::new(desc.clone(), SimOptions::default()).map_err(|e| e.to_string())?;
+            Simulator::new(desc.clone(), sim_options(&self.sim)).map_err(|e| e.to_string())?;
         if self.pushes {
             let pushes = crate::eval::grid::push_schedule(
                 &self.distribution.pushes,
