@@ -27,14 +27,14 @@ fn a_native_step_does_not_allocate() {
         ..SimOptions::default()
     };
     let mut sim = Simulator::new(desc.clone(), opts).unwrap();
-    // A push in each second: the first sizes the force buffer, the second is measured.
+    // Both pushes fall in the measured second: `set_pushes` sizes the force buffer up front.
     let push = |start: f64| Push {
         link: desc.model.links()[0].name.clone(),
         start,
         duration: 0.1,
         force: [20.0, 0.0, 0.0],
     };
-    sim.set_pushes(vec![push(0.5), push(1.5)]).unwrap();
+    sim.set_pushes(vec![push(1.2), push(1.6)]).unwrap();
     let target = desc.nominal_joints.clone();
     for _ in 0..1000 {
         sim.step(&target).unwrap();

@@ -140,6 +140,9 @@ impl Simulator {
                 })?;
             bodies.push(body);
         }
+        // At most every push is active at once: sized here, the step never allocates for it.
+        self.active_forces.clear();
+        self.active_forces.reserve(pushes.len());
         self.pushes = pushes;
         self.push_bodies = bodies;
         Ok(())

@@ -126,11 +126,6 @@ impl ConstraintSolver {
         r
     }
 
-    /// Number of rows.
-    pub fn rows(&self) -> usize {
-        self.rows
-    }
-
     /// Impulse of row `r` after [`Self::solve`].
     pub fn impulse(&self, r: usize) -> f64 {
         self.lambda[r]

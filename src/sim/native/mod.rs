@@ -31,6 +31,9 @@ use crate::robot::{
 const CONTACT_MARGIN: f64 = 0.01;
 /// Joint stops enter the solve this close to their limit, radians.
 const LIMIT_MARGIN: f64 = 0.05;
+/// Contact points the row buffers are sized for up front (eight: four feet and a few link
+/// corners); more only grow the buffers once, to their high-water mark.
+const EXPECTED_CONTACT_POINTS: usize = 8;
 /// Penetration (metres, or radians at a stop) left alone so resting contacts do not jitter.
 const ALLOWED_PENETRATION: f64 = 2e-4;
 /// Largest push-out velocity of a penetrating row, m/s (or rad/s).
@@ -50,6 +53,8 @@ struct JointStop {
     upper: f64,
     /// Warm starts of the lower and upper stop.
     warm: [f64; 2],
+    /// The solver row of each side in the current step, if that side is near enough to have one.
+    row: [Option<usize>; 2],
 }
 
 /// The native backend's world: the model, its workspace and the solver buffers.
@@ -143,6 +148,7 @@ impl NativeBackend {
                         lower: j.limits.lower,
                         upper: j.limits.upper,
                         warm: [0.0; 2],
+                        row: [None; 2],
                     });
                 }
             }
@@ -166,7 +172,7 @@ impl NativeBackend {
                 .ok_or_else(|| SimError::Build(format!("foot `{name}` has no sphere collider")))?;
             feet.push(FootSite { frame, shape });
         }
-        let max_rows = 3 * 8 + 2 * stops.len();
+        let max_rows = 3 * EXPECTED_CONTACT_POINTS + 2 * stops.len();
         Ok(Self {
             data: model.new_data(),
             dt: options.dt,
@@ -298,14 +304,17 @@ impl NativeBackend {
                 }
             }
         }
-        for s in &self.stops {
+        for s in &mut self.stops {
             let q = self.q[s.q_index];
             for (side, gap, sign) in [(0, q - s.lower, 1.0), (1, s.upper - q, -1.0)] {
-                if gap < LIMIT_MARGIN {
+                s.row[side] = if gap < LIMIT_MARGIN {
                     let (bias, soft) = row_bias(gap, dt, self.softness);
                     let r = self.solver.add_unilateral(bias, soft, s.warm[side]);
                     self.solver.row_mut(r)[s.v_index] = sign;
-                }
+                    Some(r)
+                } else {
+                    None
+                };
             }
         }
     }
@@ -324,19 +333,11 @@ impl NativeBackend {
             self.warm[self.slot_base[p.shape] + p.slot] = l;
             self.shape_impulse[p.shape] += l[0];
         }
-        let mut r = 3 * self.points.len();
         for s in &mut self.stops {
-            let q = self.q[s.q_index];
-            for (side, gap) in [(0, q - s.lower), (1, s.upper - q)] {
-                s.warm[side] = if gap < LIMIT_MARGIN {
-                    r += 1;
-                    self.solver.impulse(r - 1)
-                } else {
-                    0.0
-                };
+            for side in 0..2 {
+                s.warm[side] = s.row[side].map_or(0.0, |r| self.solver.impulse(r));
             }
         }
-        debug_assert_eq!(r, self.solver.rows());
     }
 
     /// Gauss–Seidel sweeps of the last contact solve.
