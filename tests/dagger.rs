@@ -237,6 +237,15 @@ fn dagger_rounds_label_the_policys_own_states_with_the_experts_actions() {
         .filter(|l| l.starts_with("| tiny |"))
         .collect();
     assert_eq!(curve.len(), 3, "rounds 0, 1, 2 of Con.: {curve:?}");
+    // ... and draws it.
+    let figure = dir
+        .path()
+        .join("smoke_dagger")
+        .join("figures")
+        .join("dagger_tiny.png");
+    let png = std::fs::read(&figure).expect("the learning-curve figure");
+    assert!(png.starts_with(b"\x89PNG"), "{}", figure.display());
+    assert!(report.contains("figures/dagger_tiny.png"), "{report}");
 }
 
 #[test]

@@ -11,6 +11,7 @@ use crate::plot::{
     PolarLayout, PolarMark, PolarPoint, PolarSeries, RangeBox,
 };
 
+use super::dagger_rounds::RoundRow;
 use super::episodes::Episode;
 use super::error::ReportError;
 use super::lateral::direction_means;
@@ -38,6 +39,8 @@ pub enum FigureKind {
     Sweep,
     /// Loss per epoch.
     TrainingCurves,
+    /// DAgger: survival per round against the expert labels trained on.
+    LearningCurve,
 }
 
 /// One drawn figure.
@@ -74,6 +77,8 @@ pub struct FigureInputs<'a> {
     pub by_policy: &'a [SummaryRow],
     /// Training runs.
     pub runs: &'a [TrainingRun],
+    /// The DAgger learning curve (empty without rounds).
+    pub rounds: &'a [RoundRow],
 }
 
 /// A file-name-safe version of a grid or gait name.
@@ -136,6 +141,7 @@ pub fn draw_figures(inputs: &FigureInputs<'_>, out: &Path) -> Result<Figures, Re
         drawer.grid_figures(grid, &mut figs)?;
     }
     drawer.training_curves(&mut figs)?;
+    drawer.learning_curves(&mut figs)?;
     // Report order: the paper's figures first, then the extras.
     figs.figures.sort_by_key(|f| match f.kind {
         FigureKind::Polar => 0,
@@ -143,6 +149,7 @@ pub fn draw_figures(inputs: &FigureInputs<'_>, out: &Path) -> Result<Figures, Re
         FigureKind::SwitchingBars => 2,
         FigureKind::Sweep => 3,
         FigureKind::TrainingCurves => 4,
+        FigureKind::LearningCurve => 5,
     });
     Ok(figs)
 }
@@ -610,6 +617,73 @@ impl Drawer<'_> {
                 .notes
                 .push(format!("No training-curve figure ({message}).")),
             Err(e) => return Err(e.into()),
+        }
+        Ok(())
+    }
+
+    /// One figure per grid with DAgger rounds: survival at T_max against the expert labels each
+    /// round's policy was trained on, with its 95 % interval dashed.
+    fn learning_curves(&self, figs: &mut Figures) -> Result<(), ReportError> {
+        let grids: BTreeSet<&str> = self.inputs.rounds.iter().map(|r| r.grid.as_str()).collect();
+        let catalog = self.inputs.catalog;
+        for grid in grids {
+            let rows: Vec<&RoundRow> = self
+                .inputs
+                .rounds
+                .iter()
+                .filter(|r| r.grid == grid)
+                .collect();
+            let policies: BTreeSet<&str> = rows.iter().map(|r| r.policy.as_str()).collect();
+            let mut curves = Vec::new();
+            for policy in policies {
+                let style = catalog.style(policy);
+                let points = |pick: fn(&RoundRow) -> f64| -> Vec<(f64, f64)> {
+                    rows.iter()
+                        .filter(|r| r.policy == policy)
+                        .map(|r| (r.labels / 1000.0, 100.0 * pick(r)))
+                        .collect()
+                };
+                curves.push(Curve {
+                    label: style.label.clone(),
+                    color: style.color,
+                    dashed: false,
+                    points: points(|r| r.survival.0),
+                });
+                let bounds: [fn(&RoundRow) -> f64; 2] = [|r| r.survival.1, |r| r.survival.2];
+                for bound in bounds {
+                    curves.push(Curve {
+                        label: format!("{} 95 % interval", style.label),
+                        color: style.color,
+                        dashed: true,
+                        points: points(bound),
+                    });
+                }
+            }
+            let figure = CurveFigure {
+                title: format!("DAgger rounds, grid {grid}"),
+                x_label: "expert labels trained on (thousands; one point per round, 0 = BC)"
+                    .to_string(),
+                y_label: "survival at T_max (%)".to_string(),
+                log_y: false,
+                curves,
+            };
+            let stem = self.stem(&format!("dagger_{}", file_safe(grid)));
+            match draw_curves(&figure, &stem, &self.formats) {
+                Ok(written) => figs.figures.push(FigureFile {
+                    kind: FigureKind::LearningCurve,
+                    grid: grid.to_string(),
+                    caption: format!(
+                        "Grid `{grid}`: survival per DAgger round against the expert labels the \
+                         round's policy was trained on (mean over seeds and episodes; dashed: \
+                         95 % interval)."
+                    ),
+                    files: self.relative(&written),
+                }),
+                Err(crate::plot::PlotError::InvalidData { message, .. }) => figs.notes.push(
+                    format!("No learning-curve figure for `{grid}` ({message})."),
+                ),
+                Err(e) => return Err(e.into()),
+            }
         }
         Ok(())
     }

@@ -372,6 +372,7 @@ fn figures(md: &mut String, c: &ReportContent<'_>) {
             FigureKind::SwitchingBars => format!("Grid `{}`: gait switching (Fig. 7)", f.grid),
             FigureKind::Sweep => format!("Grid `{}`: sweep", f.grid),
             FigureKind::TrainingCurves => "Training curves".to_string(),
+            FigureKind::LearningCurve => format!("Grid `{}`: DAgger learning curve", f.grid),
         };
         let _ = writeln!(md, "### {heading}\n");
         let raster = f.files.iter().find(|p| p.ends_with(".png"));

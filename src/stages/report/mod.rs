@@ -103,6 +103,7 @@ pub fn render_report_detailed(
             episodes: &episodes,
             by_policy: &by_policy,
             runs: &runs,
+            rounds: &rounds,
         },
         out,
     )?;
