@@ -661,8 +661,9 @@ impl Drawer<'_> {
             }
             let figure = CurveFigure {
                 title: format!("DAgger rounds, grid {grid}"),
-                x_label: "expert labels trained on (thousands; one point per round, 0 = BC)"
-                    .to_string(),
+                x_label:
+                    "expert labels trained on (thousands; one point per round, the first is BC)"
+                        .to_string(),
                 y_label: "survival at T_max (%)".to_string(),
                 log_y: false,
                 curves,
