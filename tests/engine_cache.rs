@@ -47,7 +47,9 @@ impl Stage for TestStage {
             .create(true)
             .append(true)
             .open(&self.counter)?;
-        writeln!(f, "{} {}", ctx.instance, ctx.key)?;
+        // One write per line: with O_APPEND a single write is atomic, while `writeln!` issues
+        // one per piece and lines of stages running side by side interleave.
+        f.write_all(format!("{} {}\n", ctx.instance, ctx.key).as_bytes())?;
         drop(f);
         if self.params.pointer("/train/lr") == Some(&serde_json::json!(0.5)) {
             fs::write(out.join("data.txt"), "garbage")?;
