@@ -6,6 +6,7 @@ mod controllers;
 mod episode_cmd;
 pub mod execution_profile;
 pub mod pipeline;
+mod results_index;
 mod robot_cmd;
 mod slurm_cmd;
 mod stage_run_cmd;
@@ -225,6 +226,8 @@ where
             }
             writeln!(out, "{}", report.summary_line())?;
             writeln!(out, "view: {}", store.root().join(exp.name()).display())?;
+            let index = results_index::write_index(store.root())?;
+            writeln!(out, "index: {}", index.display())?;
             if report.failed() > 0 {
                 return Err(CliError::StagesFailed {
                     failed: report.failed(),

@@ -134,6 +134,8 @@ pub fn run_on_slurm(
         return Ok(());
     };
     writeln!(out, "view: {}", store.root().join(exp.name()).display())?;
+    let index = super::results_index::write_index(store.root())?;
+    writeln!(out, "index: {}", index.display())?;
     if report.failed() > 0 {
         return Err(CliError::StagesFailed {
             failed: report.failed(),

@@ -109,6 +109,8 @@ pub fn run_sweep(
         let dir = view::refresh(&v.experiment.graph, store, &name)?;
         writeln!(out, "view: {}", dir.display())?;
     }
+    let index = super::results_index::write_index(store.root())?;
+    writeln!(out, "index: {}", index.display())?;
     if report.failed() > 0 {
         return Err(CliError::StagesFailed {
             failed: report.failed(),

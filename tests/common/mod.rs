@@ -57,6 +57,7 @@ pub fn policy_episode(
 }
 
 /// Committed entries (those with a manifest) of `stage` in the cache, sorted.
+#[allow(dead_code)] // each test binary compiles this module; not all of them read the cache
 pub fn entries(results: &Path, stage: &str) -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(results.join("cache").join(stage))
         .map(|d| {
