@@ -45,9 +45,9 @@ pub fn write_index(root: &Path) -> Result<PathBuf, EngineError> {
 
 /// What the index shows of one report (the layout of docs/report.md).
 fn entry(name: &str, report: &str) -> Entry {
-    let mut lines = report.lines().map(str::trim);
-    let description = lines
-        .by_ref()
+    let description = report
+        .lines()
+        .map(str::trim)
         .skip_while(|l| !l.starts_with("# "))
         .skip(1)
         .find(|l| !l.is_empty())
