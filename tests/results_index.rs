@@ -37,3 +37,76 @@ fn a_run_writes_an_index_whose_links_all_resolve() {
     // The cache is not an experiment.
     assert!(!index.contains("[cache]"), "{index}");
 }
+
+/// The index says per view whether today's code and config compute it: a view whose experiment
+/// file changed since it was made is stale (naming the stages that changed), one whose cache
+/// entries went missing is incomplete, and a view just made is current.
+#[test]
+fn the_index_flags_stale_and_incomplete_views() {
+    let dir = tempfile::tempdir().expect("temp folder");
+    let results = dir.path().join("results");
+    let smoke = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/smoke.toml");
+    let copy = dir.path().join("copy.toml");
+    let write_copy = |extra: &str| {
+        let text = format!(
+            "extends = [{:?}]\n[experiment]\nname = \"smoke_copy\"\n{extra}",
+            smoke.display().to_string()
+        );
+        std::fs::write(&copy, text).expect("experiment copy");
+    };
+    write_copy("");
+    common::run_experiment(&results, "experiments/smoke.toml", &[]);
+    common::run_experiment(&results, &copy.display().to_string(), &[]);
+    let index = std::fs::read_to_string(results.join("index.md")).expect("index.md");
+    assert_eq!(index.matches("Current: every stage").count(), 2, "{index}");
+
+    // Another training budget in the copy's file: its view now shows older results.
+    write_copy("[train]\nepochs = 2\n");
+    // A cache entry of smoke's goes missing (as after `gaitlab gc` of another experiment).
+    let record: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(results.join("smoke/view.json")).expect("smoke's view.json"),
+    )
+    .expect("view.json is JSON");
+    let key = record["stages"]["eval/tiny/expert"]
+        .as_str()
+        .expect("the record has every stage's key");
+    std::fs::remove_dir_all(results.join("cache/eval").join(key)).expect("remove the entry");
+    // Any run rewrites the index: here a cached collect of a third experiment without a report.
+    let third = dir.path().join("third.toml");
+    std::fs::write(
+        &third,
+        format!(
+            "extends = [{:?}]\n[experiment]\nname = \"third\"\n",
+            smoke.display().to_string()
+        ),
+    )
+    .expect("third experiment");
+    common::run_experiment(
+        &results,
+        &third.display().to_string(),
+        &["--only", "collect"],
+    );
+    let index = std::fs::read_to_string(results.join("index.md")).expect("index.md");
+    let section = |name: &str| {
+        let start = index
+            .find(&format!("## [{name}]"))
+            .unwrap_or_else(|| panic!("{name} is listed: {index}"));
+        let rest = &index[start + 3..];
+        rest[..rest.find("\n## ").unwrap_or(rest.len())].to_string()
+    };
+    let copy_section = section("smoke_copy");
+    assert!(
+        copy_section.contains("**Stale**") && copy_section.contains("`train/con/seed0`"),
+        "{copy_section}"
+    );
+    assert!(
+        copy_section.contains(&format!("`gaitlab run {}`", copy.display())),
+        "{copy_section}"
+    );
+    let smoke_section = section("smoke");
+    assert!(
+        smoke_section.contains("**Incomplete**: 1 of")
+            && smoke_section.contains("`eval/tiny/expert`"),
+        "{smoke_section}"
+    );
+}

@@ -13,6 +13,7 @@ mod stage_run_cmd;
 pub mod sweep;
 mod sweep_cmd;
 mod trained_policy;
+mod view_freshness;
 
 use std::ffi::OsString;
 use std::io::Write;
@@ -195,7 +196,7 @@ where
                         },
                     ),
                 };
-                return sweep_cmd::run_sweep(&variants, &store, &opts, on, out);
+                return sweep_cmd::run_sweep(&variants, &store, &opts, on, pipeline, out);
             }
             let file = files[0].clone();
             let exp = Experiment::load(&file, &overrides.set, pipeline)?;
@@ -209,7 +210,11 @@ where
                     &settings.slurm,
                     &command,
                     &submit,
-                    &file,
+                    &slurm_cmd::RunOrigin {
+                        file: &file,
+                        sets: &overrides.set,
+                        pipeline,
+                    },
                     out,
                 );
             }
@@ -225,8 +230,12 @@ where
                 }
             }
             writeln!(out, "{}", report.summary_line())?;
-            writeln!(out, "view: {}", store.root().join(exp.name()).display())?;
-            let index = results_index::write_index(store.root())?;
+            let view = store.root().join(exp.name());
+            if view.is_dir() {
+                view_freshness::ViewRecord::of(&exp, &file, &overrides.set).write(&view)?;
+            }
+            writeln!(out, "view: {}", view.display())?;
+            let index = results_index::write_index(store.root(), pipeline)?;
             writeln!(out, "index: {}", index.display())?;
             if report.failed() > 0 {
                 return Err(CliError::StagesFailed {

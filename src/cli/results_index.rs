@@ -1,11 +1,14 @@
 //! `results/index.md`: one page linking every experiment view's report, its verdicts on the
 //! paper's claims and its figures. Rewritten from the views after every `run`, so that a run of
-//! several experiments (the whole paper) ends with one place to start reading.
+//! several experiments (the whole paper) ends with one place to start reading. Each entry says
+//! whether its view is what today's code and config compute (`view_freshness`).
 
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use crate::engine::EngineError;
+use crate::engine::{EngineError, Pipeline, Store};
+
+use super::view_freshness::freshness;
 
 /// File name of the index inside the results folder.
 pub const INDEX_FILE: &str = "index.md";
@@ -15,12 +18,16 @@ pub const INDEX_FILE: &str = "index.md";
 struct Entry {
     name: String,
     description: String,
+    /// The view's freshness line (`view_freshness::Freshness::line`).
+    freshness: String,
     verdicts: Vec<String>,
     figures: Vec<String>,
 }
 
-/// Rewrites `<root>/index.md` from the views under `root` and returns its path.
-pub fn write_index(root: &Path) -> Result<PathBuf, EngineError> {
+/// Rewrites `<root>/index.md` from the views under `root`, each re-planned through `pipeline`
+/// to tell whether it is current, and returns its path.
+pub fn write_index(root: &Path, pipeline: &Pipeline) -> Result<PathBuf, EngineError> {
+    let store = Store::new(root);
     let mut entries = Vec::new();
     let dirs = fs::read_dir(root).map_err(EngineError::io("reading the results folder", root))?;
     for d in dirs.flatten() {
@@ -33,7 +40,9 @@ pub fn write_index(root: &Path) -> Result<PathBuf, EngineError> {
         let Ok(text) = fs::read_to_string(&report) else {
             continue;
         };
-        entries.push(entry(&name, &text));
+        let mut e = entry(&name, &text);
+        e.freshness = freshness(&d.path(), &store, pipeline).line();
+        entries.push(e);
     }
     entries.sort_by(|a, b| a.name.cmp(&b.name));
     let path = root.join(INDEX_FILE);
@@ -73,6 +82,7 @@ fn entry(name: &str, report: &str) -> Entry {
     Entry {
         name: name.to_string(),
         description,
+        freshness: String::new(),
         verdicts,
         figures,
     }
@@ -82,7 +92,8 @@ fn render(entries: &[Entry]) -> String {
     let mut md = String::from(
         "# gaitlab results\n\nEvery experiment view in this folder that has a report, with its \
          verdicts on the paper's claims and its figures. Rewritten after each `gaitlab run` from \
-         the views, which come from the cache.\n",
+         the views, which come from the cache; each says whether today's code and config still \
+         compute it (a view stays as it is until its experiment runs again).\n",
     );
     if entries.is_empty() {
         md.push_str("\nNo experiment has a report here yet.\n");
@@ -91,6 +102,9 @@ fn render(entries: &[Entry]) -> String {
         md.push_str(&format!("\n## [{0}]({0}/report.md)\n\n", e.name));
         if !e.description.is_empty() {
             md.push_str(&format!("{}\n\n", e.description));
+        }
+        if !e.freshness.is_empty() {
+            md.push_str(&format!("{}\n\n", e.freshness));
         }
         for v in &e.verdicts {
             md.push_str(&format!("- {v}\n"));

@@ -5,7 +5,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use crate::engine::slurm::{self, SlurmClient, SlurmSettings, StageCommand, SubmitOptions};
-use crate::engine::{Experiment, Graph, Outcome, RunReport, Store};
+use crate::engine::{Experiment, Graph, Outcome, Pipeline, RunReport, Store};
 
 use super::CliError;
 
@@ -109,6 +109,16 @@ pub fn submit_and_report(
     Ok(Some(r.report))
 }
 
+/// Where a Slurm run's experiment came from: what its view record and the index re-plan.
+pub struct RunOrigin<'a> {
+    /// The experiment file.
+    pub file: &'a Path,
+    /// Its `--set` overrides.
+    pub sets: &'a [String],
+    /// The pipeline that builds its graph.
+    pub pipeline: &'a Pipeline,
+}
+
 /// `run --executor slurm` of one experiment.
 pub fn run_on_slurm(
     exp: &Experiment,
@@ -116,9 +126,14 @@ pub fn run_on_slurm(
     settings: &SlurmSettings,
     command: &StageCommand,
     opts: &SubmitOptions,
-    file: &Path,
+    origin: &RunOrigin<'_>,
     out: &mut dyn Write,
 ) -> Result<(), CliError> {
+    let RunOrigin {
+        file,
+        sets,
+        pipeline,
+    } = *origin;
     let job_command = slurm::same_command(command);
     let Some(report) = submit_and_report(
         &exp.graph,
@@ -133,8 +148,12 @@ pub fn run_on_slurm(
     else {
         return Ok(());
     };
-    writeln!(out, "view: {}", store.root().join(exp.name()).display())?;
-    let index = super::results_index::write_index(store.root())?;
+    let view = store.root().join(exp.name());
+    if view.is_dir() {
+        super::view_freshness::ViewRecord::of(exp, file, sets).write(&view)?;
+    }
+    writeln!(out, "view: {}", view.display())?;
+    let index = super::results_index::write_index(store.root(), pipeline)?;
     writeln!(out, "index: {}", index.display())?;
     if report.failed() > 0 {
         return Err(CliError::StagesFailed {

@@ -32,6 +32,7 @@ pub fn run_sweep(
     store: &Store,
     opts: &RunOptions,
     executor_kind: SweepExecutor<'_>,
+    pipeline: &Pipeline,
     out: &mut dyn Write,
 ) -> Result<(), CliError> {
     let merged = merged_graph(variants)?;
@@ -107,9 +108,10 @@ pub fn run_sweep(
             }
         }
         let dir = view::refresh(&v.experiment.graph, store, &name)?;
+        super::view_freshness::ViewRecord::of(&v.experiment, &v.file, &v.sets).write(&dir)?;
         writeln!(out, "view: {}", dir.display())?;
     }
-    let index = super::results_index::write_index(store.root())?;
+    let index = super::results_index::write_index(store.root(), pipeline)?;
     writeln!(out, "index: {}", index.display())?;
     if report.failed() > 0 {
         return Err(CliError::StagesFailed {
