@@ -39,8 +39,8 @@ fn a_run_writes_an_index_whose_links_all_resolve() {
 }
 
 /// The index says per view whether today's code and config compute it: a view whose experiment
-/// file changed since it was made is stale (naming the stages that changed), one whose cache
-/// entries went missing is incomplete, and a view just made is current.
+/// file changed since it was made is stale (naming the stages that changed), one that lacks a
+/// stage or whose cache entries went missing is incomplete, and a view just made is current.
 #[test]
 fn the_index_flags_stale_and_incomplete_views() {
     let dir = tempfile::tempdir().expect("temp folder");
@@ -71,6 +71,14 @@ fn the_index_flags_stale_and_incomplete_views() {
         .as_str()
         .expect("the record has every stage's key");
     std::fs::remove_dir_all(results.join("cache/eval").join(key)).expect("remove the entry");
+    // And its view is made to lack a stage that is cached (as a view refreshed before that
+    // stage was computed, by a run of another experiment that shares it).
+    let mut record = record;
+    let shown = record["shown"]
+        .as_array_mut()
+        .expect("the record lists the stages the view shows");
+    shown.retain(|id| id != "train/vel_gait/seed0");
+    std::fs::write(results.join("smoke/view.json"), record.to_string()).expect("view.json");
     // Any run rewrites the index: here a cached collect of a third experiment without a report.
     let third = dir.path().join("third.toml");
     std::fs::write(
@@ -105,8 +113,9 @@ fn the_index_flags_stale_and_incomplete_views() {
     );
     let smoke_section = section("smoke");
     assert!(
-        smoke_section.contains("**Incomplete**: 1 of")
-            && smoke_section.contains("`eval/tiny/expert`"),
+        smoke_section.contains("**Incomplete**: 2 of")
+            && smoke_section.contains("`eval/tiny/expert`")
+            && smoke_section.contains("`train/vel_gait/seed0`"),
         "{smoke_section}"
     );
 }

@@ -230,10 +230,8 @@ where
                 }
             }
             writeln!(out, "{}", report.summary_line())?;
-            let view = store.root().join(exp.name());
-            if view.is_dir() {
-                view_freshness::ViewRecord::of(&exp, &file, &overrides.set).write(&view)?;
-            }
+            let view =
+                view_freshness::ViewRecord::record_view(&exp, &file, &overrides.set, &store)?;
             writeln!(out, "view: {}", view.display())?;
             let index = results_index::write_index(store.root(), pipeline)?;
             writeln!(out, "index: {}", index.display())?;

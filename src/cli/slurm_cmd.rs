@@ -148,10 +148,7 @@ pub fn run_on_slurm(
     else {
         return Ok(());
     };
-    let view = store.root().join(exp.name());
-    if view.is_dir() {
-        super::view_freshness::ViewRecord::of(exp, file, sets).write(&view)?;
-    }
+    let view = super::view_freshness::ViewRecord::record_view(exp, file, sets, store)?;
     writeln!(out, "view: {}", view.display())?;
     let index = super::results_index::write_index(store.root(), pipeline)?;
     writeln!(out, "index: {}", index.display())?;

@@ -108,7 +108,8 @@ pub fn run_sweep(
             }
         }
         let dir = view::refresh(&v.experiment.graph, store, &name)?;
-        super::view_freshness::ViewRecord::of(&v.experiment, &v.file, &v.sets).write(&dir)?;
+        super::view_freshness::ViewRecord::of(&v.experiment, &v.file, &v.sets, store)
+            .write(&dir)?;
         writeln!(out, "view: {}", dir.display())?;
     }
     let index = super::results_index::write_index(store.root(), pipeline)?;

@@ -6,7 +6,7 @@
 //! `--set`s and every stage's key (`view.json`); the index re-plans the experiment from that
 //! record and says per view whether it is current, incomplete or stale.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::fs;
 use std::path::{Path, PathBuf};
 
@@ -26,19 +26,25 @@ pub struct ViewRecord {
     pub sets: Vec<String>,
     /// Stage instance id → key, for every stage of the experiment's graph.
     pub stages: BTreeMap<String, String>,
+    /// The stages whose outputs the view holds: those committed when it was refreshed.
+    pub shown: BTreeSet<String>,
 }
 
 impl ViewRecord {
-    /// The record of `exp` as loaded from `file` with `sets`.
-    pub fn of(exp: &Experiment, file: &Path, sets: &[String]) -> Self {
+    /// The record of `exp` as loaded from `file` with `sets`, its view refreshed from `store`.
+    pub fn of(exp: &Experiment, file: &Path, sets: &[String], store: &Store) -> Self {
+        let nodes = exp.graph.nodes();
         Self {
             file: file.to_path_buf(),
             sets: sets.to_vec(),
-            stages: exp
-                .graph
-                .nodes()
+            stages: nodes
                 .iter()
                 .map(|n| (n.id().to_string(), n.key.clone()))
+                .collect(),
+            shown: nodes
+                .iter()
+                .filter(|n| store.is_committed(n.stage(), &n.key))
+                .map(|n| n.id().to_string())
                 .collect(),
         }
     }
@@ -51,6 +57,21 @@ impl ViewRecord {
             message: e.to_string(),
         })?;
         fs::write(&path, text).map_err(EngineError::io("writing the view record", &path))
+    }
+
+    /// Records the view of `exp` in `store` (`results/<name>/`), if the run refreshed one, and
+    /// returns the view's path.
+    pub fn record_view(
+        exp: &Experiment,
+        file: &Path,
+        sets: &[String],
+        store: &Store,
+    ) -> Result<PathBuf, EngineError> {
+        let view = store.root().join(exp.name());
+        if view.is_dir() {
+            Self::of(exp, file, sets, store).write(&view)?;
+        }
+        Ok(view)
     }
 
     fn read(view_dir: &Path) -> Result<Option<Self>, String> {
@@ -67,11 +88,13 @@ impl ViewRecord {
 /// How a view relates to what today's code and config compute.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Freshness {
-    /// Every stage has the key the view was made with, and every one is in the cache.
+    /// Every stage has the key the view was made with, the view shows it, and it is still
+    /// cached.
     Current,
-    /// The keys are today's, but these stages have no cached result (failed or not run).
+    /// The keys are today's, but the view lacks these stages (not cached when it was made:
+    /// failed or not run) or their cache entries are gone since.
     Incomplete {
-        /// Stage ids without a committed entry.
+        /// Stage ids the view lacks or the cache lost.
         missing: Vec<String>,
         /// Stages in the graph.
         total: usize,
@@ -137,7 +160,7 @@ fn compare(record: &ViewRecord, exp: &Experiment, store: &Store) -> Freshness {
     }
     let missing: Vec<String> = nodes
         .iter()
-        .filter(|n| !store.is_committed(n.stage(), &n.key))
+        .filter(|n| !record.shown.contains(n.id()) || !store.is_committed(n.stage(), &n.key))
         .map(|n| n.id().to_string())
         .collect();
     if missing.is_empty() {
@@ -155,10 +178,10 @@ impl Freshness {
     pub fn line(&self) -> String {
         match self {
             Self::Current => {
-                "Current: every stage has today's key and is in the cache.".to_string()
+                "Current: every stage has today's key and is in the view and the cache.".to_string()
             }
             Self::Incomplete { missing, total } => format!(
-                "**Incomplete**: {} of {total} stages have no cached result ({}).",
+                "**Incomplete**: {} of {total} stages are not in this view or no longer cached ({}).",
                 missing.len(),
                 first_few(missing)
             ),
