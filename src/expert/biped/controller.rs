@@ -51,8 +51,10 @@ pub struct BipedExpertOptions {
     pub weights: StepperWeights,
     /// Centroidal controller gains.
     pub centroidal: CentroidalGains,
-    /// Centroidal gains while running: a weak yaw hold (the short stances and flights let the
-    /// trunk spin, which a heading-frame stepper cannot follow) and a softer moment weight.
+    /// Centroidal gains while running: a yaw hold (the short stances and flights let the trunk
+    /// spin, which a heading-frame stepper cannot follow: at yaw gain 1 the trunk drifted 24° in
+    /// 4 s at 1.15 m/s; 3 keeps it within 10° and lifted walk/run switching from 81 to 87 %)
+    /// and a softer moment weight.
     pub centroidal_run: CentroidalGains,
     /// Swing-foot impedance.
     pub swing: ImpedanceGains,
@@ -65,8 +67,10 @@ pub struct BipedExpertOptions {
     /// Per-step integral gain on the velocity error (stepper command = command + bias): removes
     /// the steady drift the LIPM leaves on the real robot.
     pub velocity_integral: f64,
-    /// Bound of the integrated velocity bias, m/s (0.3: at 0.4 the biased nominal step outran
-    /// the step-length bounds in fast running and after large command jumps).
+    /// Bound of the integrated velocity bias, m/s (0.2: at 0.3 a saturated bias carried across
+    /// a walk/run switch overdrove the new gait at |vx| > 0.6, and the native backend's run fell
+    /// at vx >= 1.18; with the yaw hold above, switching survives 92 / 90 % of two 100-episode
+    /// grids against 81 / 82 %, for a larger under-reach of fast running).
     pub velocity_bias_limit: f64,
     /// The stepper follows a command changing at most this fast, m/s².
     pub command_acceleration: f64,
@@ -88,7 +92,7 @@ impl Default for BipedExpertOptions {
             weights: StepperWeights::default(),
             centroidal: CentroidalGains::default(),
             centroidal_run: CentroidalGains {
-                kb: [30.0, 5.0, 1.0],
+                kb: [30.0, 5.0, 3.0],
                 db: [1.5, 1.2, 0.1],
                 moment_weight: 30.0,
                 ..CentroidalGains::default()
@@ -98,7 +102,7 @@ impl Default for BipedExpertOptions {
             horizon: 2,
             touchdown_depth: 0.005,
             velocity_integral: 0.15,
-            velocity_bias_limit: 0.3,
+            velocity_bias_limit: 0.2,
             command_acceleration: 1.0,
             joint_damping: 0.08,
             max_reach: 0.3,

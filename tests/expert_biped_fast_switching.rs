@@ -1,0 +1,110 @@
+//! Bolt's expert switching walk ↔ run at the fast end of Table II's range, and running fast on
+//! the native backend: episodes of `biped_in_distribution`'s switching grid that the expert lost
+//! with a weak running yaw hold and a 0.3 m/s velocity bias (issue 13, item 6).
+
+use std::path::Path;
+use std::sync::Arc;
+
+use gaitlab::expert::biped::{BipedDcmExpert, BipedExpertOptions, BipedGait, GaitCommand};
+use gaitlab::expert::Expert;
+use gaitlab::robot::RobotDescription;
+use gaitlab::sim::{
+    run_episode, Backend, EpisodeOptions, EpisodeOutcome, SimOptions, Simulator, TerminationLimits,
+};
+
+fn bolt() -> Arc<RobotDescription> {
+    Arc::new(RobotDescription::load(Path::new("robots/bolt")).expect("bolt description"))
+}
+
+/// One 10 s episode as the eval stage runs it: start in `gait` at `vx`, gait requests at the
+/// given times (each takes over at the next touchdown).
+fn episode(gait: BipedGait, vx: f64, switches: &[(f64, &str)], backend: Backend) -> EpisodeOutcome {
+    let desc = bolt();
+    let options = BipedExpertOptions {
+        horizon: 2,
+        ..BipedExpertOptions::default()
+    };
+    let first = GaitCommand {
+        t: 0.0,
+        gait,
+        vx,
+        vy: 0.0,
+    };
+    let mut expert = BipedDcmExpert::new(&desc, options, vec![first]).expect("expert");
+    expert.set_command(vx, 0.0, 0.0);
+    for (t, g) in switches {
+        Expert::request_gait(&mut expert, *t, g).expect("walk and run are Bolt gaits");
+    }
+    let mut sim = Simulator::new(
+        desc.clone(),
+        SimOptions {
+            backend,
+            ..SimOptions::default()
+        },
+    )
+    .expect("simulator");
+    let opts = EpisodeOptions {
+        seconds: 10.0,
+        control_dt: desc.control_dt,
+        limits: TerminationLimits::from_description(&desc),
+        ..EpisodeOptions::default()
+    };
+    run_episode(&mut sim, &mut expert, &opts).expect("episode")
+}
+
+fn assert_survives(what: &str, out: &EpisodeOutcome) {
+    assert!(
+        out.survived(),
+        "{what}: fell at {:.2} s ({:?})",
+        out.survived_s,
+        out.termination
+    );
+}
+
+#[test]
+fn fast_walk_run_switches_survive_ten_seconds() {
+    // Each of these fell (roll) with the earlier gains, 1.3-3.4 s after a switch.
+    let cases: [(BipedGait, f64, [(f64, &str); 4]); 4] = [
+        (
+            BipedGait::Walk,
+            -0.867,
+            [(1.48, "run"), (3.05, "walk"), (3.43, "run"), (8.61, "walk")],
+        ),
+        (
+            BipedGait::Walk,
+            0.911,
+            [(1.58, "run"), (5.52, "walk"), (6.30, "run"), (8.78, "walk")],
+        ),
+        (
+            BipedGait::Run,
+            -0.778,
+            [(2.65, "walk"), (2.87, "run"), (4.64, "walk"), (6.84, "run")],
+        ),
+        (
+            BipedGait::Run,
+            1.0,
+            [(1.44, "walk"), (2.07, "run"), (6.09, "walk"), (7.32, "run")],
+        ),
+    ];
+    for (gait, vx, switches) in cases {
+        let out = episode(gait, vx, &switches, Backend::Rapier);
+        assert_survives(&format!("{gait:?} at {vx} with {switches:?}"), &out);
+        assert!(
+            out.mean_velocity[0] * vx > 0.0 && out.mean_velocity[0].abs() > 0.4,
+            "{gait:?} at {vx}: mean vx {:.2}",
+            out.mean_velocity[0]
+        );
+    }
+}
+
+#[test]
+fn running_at_the_top_of_the_range_survives_on_the_native_backend() {
+    // With a 0.3 m/s bias the stepper was driven at 1.5 m/s and rolled over at 2.3 s.
+    let out = episode(BipedGait::Run, 1.2, &[], Backend::Native);
+    assert_survives("run at 1.2 on native", &out);
+    assert!(
+        out.mean_velocity[0] > 0.6,
+        "mean vx {:.2}",
+        out.mean_velocity[0]
+    );
+}
