@@ -870,6 +870,26 @@ fn invalid_graphs_and_empty_pipelines_are_errors() {
     let ids: Vec<&str> = g.nodes().iter().map(|n| n.id()).collect();
     assert_eq!(ids, ["a", "b"], "topological order");
     assert!(g.select("c").is_err());
+    // In a run of several experiments, unshared ids carry their experiment's name; the id
+    // without it selects them too, and a prefix still selects a group.
+    let g = Graph::new(vec![
+        StageInstance::new("bare/shared", Bare(&[])),
+        StageInstance::new("exp_a/bare/grid/x", Bare(&[])),
+        StageInstance::new("exp_b/bare/grid/y", Bare(&[])),
+    ])
+    .unwrap();
+    let picked = |s: &str| -> Vec<&str> {
+        g.select(s)
+            .unwrap()
+            .into_iter()
+            .map(|i| g.nodes()[i].id())
+            .collect()
+    };
+    assert_eq!(picked("bare/grid/x"), ["exp_a/bare/grid/x"]);
+    assert_eq!(picked("exp_b/bare/grid/y"), ["exp_b/bare/grid/y"]);
+    assert_eq!(picked("bare/grid").len(), 2);
+    assert_eq!(picked("bare/shared"), ["bare/shared"]);
+    assert!(g.select("grid/x").is_err());
     let env = Env::new();
     let resolved = gaitlab::config::load(&env.path("exp.toml"), &[]).unwrap();
     let e = Pipeline::new().build(&resolved).err().unwrap().to_string();

@@ -44,7 +44,13 @@ fn lock() -> String {
 const RUSTC: &str = "rustc 1.95.0 (test)";
 
 fn graph(sets: &[String], code: &CodeInputs) -> Graph {
-    let resolved = gaitlab::config::load(&root().join("experiments/smoke.toml"), sets).unwrap();
+    graph_of("smoke.toml", sets, code)
+}
+
+/// The graph of `experiments/<file>` under `code`.
+fn graph_of(file: &str, sets: &[String], code: &CodeInputs) -> Graph {
+    let path = root().join("experiments").join(file);
+    let resolved = gaitlab::config::load(&path, sets).unwrap();
     pipeline().build_with(&resolved, code).unwrap()
 }
 
@@ -159,10 +165,17 @@ fn a_source_edit_rekeys_exactly_the_stages_whose_code_reaches_it() {
         "{reasons:?}"
     );
 
-    // The simulator is reached by collect and eval, whatever their files import first.
+    // The simulator and the expert are reached by collect and eval, whatever their files
+    // import first: the ones smoke (Go2 on the native backend) runs, not the others.
     let collect = &g0.get("collect").unwrap().preimage.code;
     assert!(
-        collect.contains_key("sim/world.rs") && collect.contains_key("expert/biped/as_expert.rs")
+        collect.contains_key("sim/native/mod.rs")
+            && collect.contains_key("expert/quadruped/as_expert.rs"),
+        "{collect:?}"
+    );
+    assert!(
+        !collect.contains_key("sim/world.rs") && !collect.contains_key("expert/biped/mod.rs"),
+        "{collect:?}"
     );
     assert!(
         !collect.keys().any(|f| f.starts_with("plot/")),
@@ -179,8 +192,10 @@ fn a_dependency_version_change_rekeys_the_stages_that_link_it() {
     let vend = vstart + lock0[vstart..].find('"').unwrap();
     let old = lock0[vstart..vend].to_string();
     let lock1 = format!("{}9.9.9{}", &lock0[..vstart], &lock0[vend..]);
-    let g0 = graph(&[], &CodeInputs::from_sources(&src, &lock0, RUSTC));
-    let g1 = graph(&[], &CodeInputs::from_sources(&src, &lock1, RUSTC));
+    // smoke on rapier: the stages that simulate link it.
+    let on_rapier = ["sim.backend=\"rapier\"".to_string()];
+    let g0 = graph(&on_rapier, &CodeInputs::from_sources(&src, &lock0, RUSTC));
+    let g1 = graph(&on_rapier, &CodeInputs::from_sources(&src, &lock1, RUSTC));
     let moved = changed(&g0, &g1);
     assert!(moved.contains(&"collect".to_string()), "{moved:?}");
     for id in ids(&g0, "eval") {
@@ -218,6 +233,61 @@ fn a_dependency_version_change_rekeys_the_stages_that_link_it() {
     assert_eq!(changed(&g0, &g2).len(), g0.nodes().len());
 }
 
+/// `src` with a constant appended to `file`: a code edit.
+fn edited(src: &BTreeMap<String, String>, file: &str) -> CodeInputs {
+    let mut src = src.clone();
+    src.get_mut(file)
+        .unwrap_or_else(|| panic!("no src/{file}"))
+        .push_str("\nconst EDITED: u8 = 1;\n");
+    CodeInputs::from_sources(&src, &lock(), RUSTC)
+}
+
+#[test]
+fn an_edit_to_one_robots_expert_or_backend_leaves_the_other_robots_keys() {
+    // smoke: Go2, quadruped MPC, native dynamics. smoke_biped: Bolt, DCM stepper, rapier.
+    let src = sources();
+    let base = CodeInputs::from_sources(&src, &lock(), RUSTC);
+    let go2 = graph_of("smoke.toml", &[], &base);
+    let bolt = graph_of("smoke_biped.toml", &[], &base);
+    let simulating = |g: &Graph| {
+        let mut s = ids(g, "collect");
+        s.extend(ids(g, "eval"));
+        s
+    };
+    for (file, moves_go2) in [
+        ("expert/biped/controller.rs", false),
+        ("sim/rapier_backend.rs", false),
+        ("expert/quadruped/controller.rs", true),
+        ("sim/native/mod.rs", true),
+    ] {
+        let code = edited(&src, file);
+        let (mover, still) = if moves_go2 {
+            (&go2, &bolt)
+        } else {
+            (&bolt, &go2)
+        };
+        let mover_file = if moves_go2 {
+            "smoke.toml"
+        } else {
+            "smoke_biped.toml"
+        };
+        let still_file = if moves_go2 {
+            "smoke_biped.toml"
+        } else {
+            "smoke.toml"
+        };
+        let moved = changed(mover, &graph_of(mover_file, &[], &code));
+        for id in simulating(mover) {
+            assert!(
+                moved.contains(&id),
+                "{file}: {mover_file} {id} kept its key"
+            );
+        }
+        let kept = changed(still, &graph_of(still_file, &[], &code));
+        assert!(kept.is_empty(), "{file} rekeyed {still_file}: {kept:?}");
+    }
+}
+
 #[test]
 fn the_binary_keys_on_the_sources_it_was_built_from() {
     // What the embedded inputs say equals what reading src/ says, so the tests above describe
@@ -229,8 +299,8 @@ fn the_binary_keys_on_the_sources_it_was_built_from() {
         "src/stages/collect/mod.rs",
         "src/stages/plot.rs",
     ] {
-        let a = from_disk.stage_code(&[entry.to_string()]).unwrap();
-        let b = embedded.stage_code(&[entry.to_string()]).unwrap();
+        let a = from_disk.stage_code(&[entry.to_string()], &[]).unwrap();
+        let b = embedded.stage_code(&[entry.to_string()], &[]).unwrap();
         assert_eq!(a.files, b.files, "{entry}");
         assert_eq!(a.dependencies, b.dependencies, "{entry}");
     }

@@ -61,10 +61,13 @@ fn assert_survives(what: &str, out: &EpisodeOutcome) {
     );
 }
 
+/// A starting gait, the commanded vx, and four (time, gait) switch requests.
+type SwitchCase = (BipedGait, f64, [(f64, &'static str); 4]);
+
 #[test]
 fn fast_walk_run_switches_survive_ten_seconds() {
     // Each of these fell (roll) with the earlier gains, 1.3-3.4 s after a switch.
-    let cases: [(BipedGait, f64, [(f64, &str); 4]); 4] = [
+    let cases: [SwitchCase; 4] = [
         (
             BipedGait::Walk,
             -0.867,

@@ -676,7 +676,7 @@ fn the_stage_declares_its_name_modules_and_params() {
     assert_eq!(stage.name(), "plot");
     // Its code inputs are derived from its own file: they reach the report and the figures.
     let code = gaitlab::engine::code_inputs::CodeInputs::embedded()
-        .stage_code(&stage.modules())
+        .stage_code(&stage.modules(), &stage.modules_not_run())
         .unwrap();
     assert!(code.files.contains_key("stages/report/claims.rs"));
     assert!(code.files.contains_key("plot/heatmap.rs"));

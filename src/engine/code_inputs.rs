@@ -18,6 +18,9 @@ mod embedded {
 /// The package whose direct dependencies a stage's code can name.
 const ROOT_PACKAGE: &str = "gaitlab";
 
+/// A stage's entries and the modules it does not run.
+type MemoKey = (Vec<String>, Vec<String>);
+
 /// Everything a stage's code key is computed from.
 #[derive(Debug)]
 pub struct CodeInputs {
@@ -25,8 +28,9 @@ pub struct CodeInputs {
     fingerprints: BTreeMap<String, String>,
     lock: LockFile,
     toolchain: String,
-    /// Entries -> their code: an experiment has dozens of instances of a few stages.
-    memo: Mutex<BTreeMap<Vec<String>, StageCode>>,
+    /// (Entries, code not run) -> their code: an experiment has dozens of instances of a few
+    /// stages.
+    memo: Mutex<BTreeMap<MemoKey, StageCode>>,
 }
 
 /// The code inputs of one stage.
@@ -81,15 +85,26 @@ impl CodeInputs {
     }
 
     /// The code inputs of a stage whose code starts at `entries` (files such as
-    /// `"src/stages/eval.rs"`, as `file!()` gives them, or module names such as `"sim"`);
-    /// `Err(entry)` names an entry that matches no source file.
-    pub fn stage_code(&self, entries: &[String]) -> Result<StageCode, String> {
-        if let Some(hit) = self.memo.lock().ok().and_then(|m| m.get(entries).cloned()) {
+    /// `"src/stages/eval.rs"`, as `file!()` gives them, or module names such as `"sim"`) and
+    /// never runs the code of `not_run` (same forms, see [`SourceGraph::closure_avoiding`]);
+    /// `Err(name)` names an entry or a `not_run` module that matches no source file.
+    pub fn stage_code(&self, entries: &[String], not_run: &[String]) -> Result<StageCode, String> {
+        let memo_key = (entries.to_vec(), not_run.to_vec());
+        if let Some(hit) = self
+            .memo
+            .lock()
+            .ok()
+            .and_then(|m| m.get(&memo_key).cloned())
+        {
             return Ok(hit);
         }
+        if let Some(missing) = not_run.iter().find(|n| self.graph.files_of(n).is_empty()) {
+            return Err(missing.clone());
+        }
+        let avoid: Vec<&str> = not_run.iter().map(String::as_str).collect();
         let mut reach = BTreeSet::new();
         for e in entries {
-            let r = self.graph.closure(&[e.as_str()]);
+            let r = self.graph.closure_avoiding(&[e.as_str()], &avoid);
             if r.is_empty() {
                 return Err(e.clone());
             }
@@ -106,7 +121,7 @@ impl CodeInputs {
             toolchain: self.toolchain.clone(),
         };
         if let Ok(mut m) = self.memo.lock() {
-            m.insert(entries.to_vec(), code.clone());
+            m.insert(memo_key, code.clone());
         }
         Ok(code)
     }
@@ -120,15 +135,32 @@ mod tests {
     fn embedded_inputs_cover_the_crate() {
         let inputs = CodeInputs::embedded();
         let eval = inputs
-            .stage_code(&["src/stages/eval.rs".to_string()])
+            .stage_code(&["src/stages/eval.rs".to_string()], &[])
             .unwrap();
         assert!(eval.files.contains_key("stages/eval.rs"));
         assert!(eval.files.contains_key("sim/simulator.rs"));
         assert!(eval.dependencies.contains_key("rapier3d"));
         assert!(eval.toolchain.starts_with("rustc "));
         assert_eq!(
-            inputs.stage_code(&["no_such_module".to_string()]),
+            inputs.stage_code(&["no_such_module".to_string()], &[]),
             Err("no_such_module".to_string())
         );
+        assert_eq!(
+            inputs.stage_code(
+                &["src/stages/eval.rs".to_string()],
+                &["expert/no_such_expert".to_string()]
+            ),
+            Err("expert/no_such_expert".to_string())
+        );
+        // Code a stage never runs leaves its key, and the crates only it links go with it.
+        let without_rapier = inputs
+            .stage_code(
+                &["src/stages/eval.rs".to_string()],
+                &["sim/rapier_backend.rs".to_string()],
+            )
+            .unwrap();
+        assert!(eval.files.contains_key("sim/rapier_backend.rs"));
+        assert!(!without_rapier.files.contains_key("sim/rapier_backend.rs"));
+        assert!(without_rapier.files.contains_key("sim/simulator.rs"));
     }
 }

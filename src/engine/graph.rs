@@ -126,12 +126,13 @@ impl Graph {
                 .iter()
                 .filter_map(|u| index.get(u).copied())
                 .collect();
-            let stage_code = code.stage_code(&instance.stage.modules()).map_err(|m| {
-                EngineError::UnknownModule {
+            let stage = &instance.stage;
+            let stage_code = code
+                .stage_code(&stage.modules(), &stage.modules_not_run())
+                .map_err(|m| EngineError::UnknownModule {
                     instance: instance.id.clone(),
                     module: m,
-                }
-            })?;
+                })?;
             let preimage = KeyPreimage {
                 stage: instance.stage.name().to_string(),
                 version: instance.stage.version(),
@@ -171,13 +172,20 @@ impl Graph {
     }
 
     /// Indices of the nodes a selector names: an instance id, a stage name, or an id prefix
-    /// (`train/con` selects `train/con/seed0` and `train/con/seed1`).
+    /// (`train/con` selects `train/con/seed0` and `train/con/seed1`). In a run of several
+    /// experiments, where ids of unshared stages start with their experiment's name
+    /// (`biped_ood_polar/eval/polar/expert`), the id without that name matches too.
     pub fn select(&self, selector: &str) -> Result<Vec<usize>, EngineError> {
         let prefix = format!("{}/", selector.trim_end_matches('/'));
+        let names = |id: &str| id == selector || id.starts_with(&prefix);
         let hits: Vec<usize> = (0..self.nodes.len())
             .filter(|&i| {
                 let n = &self.nodes[i];
-                n.id() == selector || n.stage() == selector || n.id().starts_with(&prefix)
+                let unprefixed = match n.id().split_once('/') {
+                    Some((first, rest)) if first != n.stage() => Some(rest),
+                    _ => None,
+                };
+                n.stage() == selector || names(n.id()) || unprefixed.is_some_and(names)
             })
             .collect();
         if hits.is_empty() {

@@ -60,6 +60,9 @@ struct FileSyntax {
 pub struct SourceFile {
     /// Files (relative to `src/`) this file's code reaches directly.
     pub deps: BTreeSet<String>,
+    /// The subset of `deps` its paths name: where an item or module it writes lives, without
+    /// the private children a path passes through or the `mod x;` it declares.
+    pub named: BTreeSet<String>,
     /// External crates this file names (as written in code: `rapier3d`, `serde_json`).
     pub crates: BTreeSet<String>,
 }
@@ -122,7 +125,9 @@ impl SourceGraph {
             for p in &syn.paths {
                 match absolute(&here, syn, &p.segs) {
                     Some(Target::Crate(abs)) => {
-                        graph.resolve(&abs, &reexports, &syntax, 0, &mut file.deps)
+                        let mut passed = BTreeSet::new();
+                        graph.resolve(&abs, &reexports, &syntax, 0, &mut file.named, &mut passed);
+                        file.deps.extend(passed);
                     }
                     Some(Target::External(name)) => {
                         file.crates.insert(name);
@@ -130,6 +135,8 @@ impl SourceGraph {
                     None => {}
                 }
             }
+            file.named.remove(*path);
+            file.deps.extend(file.named.iter().cloned());
             file.deps.remove(*path);
             graph.files.insert((*path).clone(), file);
         }
@@ -144,26 +151,45 @@ impl SourceGraph {
     /// Every file reachable from `entries` (files like `"stages/eval.rs"`, or module names like
     /// `"sim"`, which reach the module's whole subtree), entries included.
     pub fn closure(&self, entries: &[&str]) -> BTreeSet<String> {
+        self.closure_avoiding(entries, &[])
+    }
+
+    /// [`Self::closure`] with the files of `avoid` (files or module subtrees, as for entries)
+    /// taken out of the graph: what a stage reaches when it never runs that code, such as the
+    /// other robot's expert behind a dispatch on `[expert] kind`.
+    pub fn closure_avoiding(&self, entries: &[&str], avoid: &[&str]) -> BTreeSet<String> {
+        let blocked: BTreeSet<String> = avoid.iter().flat_map(|a| self.files_of(a)).collect();
         let mut seen = BTreeSet::new();
-        let mut queue: VecDeque<String> = VecDeque::new();
-        for e in entries {
-            let e = e.trim_start_matches("src/").trim_end_matches('/');
-            if self.files.contains_key(e) {
-                queue.push_back(e.to_string());
-            } else {
-                let m: Vec<String> = e.split('/').map(str::to_string).collect();
-                queue.extend(self.subtree(&m));
-            }
-        }
+        let mut queue: VecDeque<String> = entries
+            .iter()
+            .flat_map(|e| self.files_of(e))
+            .filter(|f| !blocked.contains(f))
+            .collect();
         while let Some(f) = queue.pop_front() {
             if !seen.insert(f.clone()) {
                 continue;
             }
             if let Some(node) = self.files.get(&f) {
-                queue.extend(node.deps.iter().filter(|d| !seen.contains(*d)).cloned());
+                queue.extend(
+                    node.deps
+                        .iter()
+                        .filter(|d| !seen.contains(*d) && !blocked.contains(*d))
+                        .cloned(),
+                );
             }
         }
         seen
+    }
+
+    /// The files a name stands for: the file itself (`"sim/world.rs"`, `"src/"` optional), or
+    /// every file of the module subtree (`"sim"`, `"expert/biped"`); empty when neither exists.
+    pub fn files_of(&self, name: &str) -> Vec<String> {
+        let name = name.trim_start_matches("src/").trim_end_matches('/');
+        if self.files.contains_key(name) {
+            return vec![name.to_string()];
+        }
+        let m: Vec<String> = name.split('/').map(str::to_string).collect();
+        self.subtree(&m)
     }
 
     /// A shortest chain of files from `from` to `to` (both included), if `to` is reachable:
@@ -212,7 +238,8 @@ impl SourceGraph {
             .collect()
     }
 
-    /// Adds the files an absolute path reaches to `out`.
+    /// Adds the files an absolute path names to `out`, and the private children of the
+    /// modules it passes through to `passed`.
     fn resolve(
         &self,
         abs: &[String],
@@ -220,6 +247,7 @@ impl SourceGraph {
         syntax: &BTreeMap<&String, FileSyntax>,
         depth: usize,
         out: &mut BTreeSet<String>,
+        passed: &mut BTreeSet<String>,
     ) {
         let mut cur: Vec<String> = Vec::new();
         for seg in abs {
@@ -235,7 +263,7 @@ impl SourceGraph {
                 // below (`expert/biped/as_expert.rs` implements `Expert` for a type of
                 // `controller.rs`), and nothing outside `cur` can name them.
                 if !cur.is_empty() {
-                    self.private_children(&cur, syntax, out);
+                    self.private_children(&cur, syntax, passed);
                 }
                 cur = next;
                 continue;
@@ -243,7 +271,7 @@ impl SourceGraph {
             // `seg` is an item of module `cur`.
             if let Some(target) = reexports.get(&cur).and_then(|r| r.get(seg)) {
                 if depth < 8 && target.as_slice() != abs {
-                    self.resolve(target, reexports, syntax, depth + 1, out);
+                    self.resolve(target, reexports, syntax, depth + 1, out, passed);
                     return;
                 }
             }

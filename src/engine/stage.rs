@@ -28,6 +28,12 @@ pub trait Stage: Send + Sync {
     /// module name (`"sim"`) stands for that module's whole subtree. The engine derives every
     /// file these reach (`engine::source_graph`), so nothing here is a hand-kept list.
     fn modules(&self) -> Vec<String>;
+    /// Code that `modules` reach but this instance never runs, left out of its key (same forms
+    /// as `modules`): the branches of a dispatch its configuration does not take
+    /// (`stages::code_not_run`). Default: none.
+    fn modules_not_run(&self) -> Vec<String> {
+        Vec::new()
+    }
     /// Computes the outputs into `out` (an empty scratch folder) and returns a summary.
     fn run(&self, ctx: &StageContext<'_>, out: &Path) -> Result<Summary, StageError>;
 }

@@ -20,6 +20,7 @@ use crate::robot::RobotDescription;
 use crate::sim::{
     run_episode, Actuation, Controller, EpisodeOptions, Simulator, TerminationLimits,
 };
+use crate::stages::code_not_run::code_not_run;
 use crate::stages::sim_options::sim_options;
 
 use super::collect::{dataset_gaits, dataset_schema};
@@ -239,6 +240,10 @@ impl Stage for EvalStage {
     fn modules(&self) -> Vec<String> {
         // The engine derives every file this one reaches (engine::source_graph).
         vec![file!().to_string()]
+    }
+
+    fn modules_not_run(&self) -> Vec<String> {
+        code_not_run(&self.expert, &self.sim)
     }
 
     fn run(&self, ctx: &StageContext<'_>, out: &Path) -> Result<Summary, StageError> {

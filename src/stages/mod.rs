@@ -1,6 +1,7 @@
 //! The pipeline's stages (collect, train, dagger, eval, plot): typed params and a run function each,
 //! registered in order by [`register`].
 
+pub mod code_not_run;
 pub mod collect;
 pub mod dagger;
 pub mod eval;

@@ -17,6 +17,7 @@ use std::path::{Path, PathBuf};
 use crate::config::Config;
 use crate::engine::{Stage, StageContext, StageError, Summary};
 
+use super::code_not_run::no_expert_no_physics;
 use super::report::{render_report, ReportInputs, ReportParams};
 
 /// The plot/report stage with its params (`[plot]`, eval grids, goals, training range, ...).
@@ -61,6 +62,11 @@ impl Stage for Plot {
     fn modules(&self) -> Vec<String> {
         // The engine derives every file this one reaches (engine::source_graph).
         vec![file!().to_string()]
+    }
+
+    fn modules_not_run(&self) -> Vec<String> {
+        // The report reads tables; it never steps a robot or asks an expert.
+        no_expert_no_physics()
     }
 
     fn run(&self, ctx: &StageContext<'_>, out: &Path) -> Result<Summary, StageError> {

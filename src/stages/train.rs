@@ -17,6 +17,7 @@ use crate::policy::{
     PolicyCheckpoint, TrainConfig, DESCRIPTION_FILE, WEIGHTS_FILE,
 };
 
+use super::code_not_run::no_expert_no_physics;
 use super::collect::DATASET_DIR;
 use super::policy_io::{goal_blocks, input_columns, input_layout, output_columns};
 use super::rounds::ROUND_ID_BASE;
@@ -144,6 +145,11 @@ impl Stage for TrainStage {
     fn modules(&self) -> Vec<String> {
         // The engine derives every file this one reaches (engine::source_graph).
         vec![file!().to_string()]
+    }
+
+    fn modules_not_run(&self) -> Vec<String> {
+        // Training reads datasets; it never steps a robot or asks an expert.
+        no_expert_no_physics()
     }
 
     fn run(&self, ctx: &StageContext<'_>, out: &Path) -> Result<Summary, StageError> {

@@ -22,6 +22,7 @@ use crate::dataset::{foot_labels, DatasetSchema, DatasetWriter, PdGains, SchemaS
 use crate::engine::stage::{Stage, StageContext, StageError, StageInstance, Summary};
 use crate::goal::GoalBlock;
 use crate::robot::RobotDescription;
+use crate::stages::code_not_run::code_not_run;
 use crate::stages::robot_inputs::{load_robot, RobotSource};
 
 use rollout::{run_rollout, RolloutContext};
@@ -147,6 +148,10 @@ impl Stage for CollectStage {
     fn modules(&self) -> Vec<String> {
         // The engine derives every file this one reaches (engine::source_graph).
         vec![file!().to_string()]
+    }
+
+    fn modules_not_run(&self) -> Vec<String> {
+        code_not_run(&self.expert, &self.sim)
     }
 
     fn run(&self, ctx: &StageContext<'_>, out: &Path) -> Result<Summary, StageError> {

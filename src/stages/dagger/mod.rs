@@ -27,6 +27,7 @@ use crate::expert::build_expert;
 use crate::policy::Policy;
 use crate::robot::RobotDescription;
 use crate::sim::{run_episode, EpisodeOptions, Simulator, TerminationLimits};
+use crate::stages::code_not_run::code_not_run;
 use crate::stages::sim_options::sim_options;
 
 use super::collect::recorder::Recorder;
@@ -226,6 +227,10 @@ impl Stage for DaggerStage {
     fn modules(&self) -> Vec<String> {
         // The engine derives every file this one reaches (engine::source_graph).
         vec![file!().to_string()]
+    }
+
+    fn modules_not_run(&self) -> Vec<String> {
+        code_not_run(&self.expert, &self.sim)
     }
 
     fn run(&self, ctx: &StageContext<'_>, out: &Path) -> Result<Summary, StageError> {
