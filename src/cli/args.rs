@@ -39,7 +39,8 @@ pub enum Command {
         /// Stages run at once (default: number of CPUs).
         #[arg(long, short = 'j')]
         jobs: Option<usize>,
-        /// Run only this stage (instance id, stage name or id prefix) and what it needs. Repeatable.
+        /// Run only this stage (instance id, stage name or id prefix; in a run of several files, an
+        /// id with or without its experiment name) and what it needs. Repeatable.
         #[arg(long, value_name = "STAGE")]
         only: Vec<String>,
         /// Recompute this stage even if cached. Repeatable.
