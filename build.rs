@@ -51,6 +51,23 @@ fn main() {
         ));
     }
     code.push_str("];\n");
+    // Two checkouts sharing a target folder share this script's output, and cargo reruns it only
+    // when this checkout's files are newer than its last run: after a build of another checkout
+    // the list above is that checkout's, and a file only this one has would be left out of every
+    // key. The crate then refuses to compile instead.
+    code.push_str(&format!(
+        "const fn same_root(a: &str, b: &str) -> bool {{\n\
+         \x20   let (a, b) = (a.as_bytes(), b.as_bytes());\n\
+         \x20   if a.len() != b.len() {{\n        return false;\n    }}\n\
+         \x20   let mut i = 0;\n\
+         \x20   while i < a.len() {{\n        if a[i] != b[i] {{\n            return false;\n        }}\n        i += 1;\n    }}\n\
+         \x20   true\n}}\n\
+         const _: () = assert!(\n\
+         \x20   same_root({root:?}, env!(\"CARGO_MANIFEST_DIR\")),\n\
+         \x20   \"the embedded source list was made for another checkout ({root}) that shares this \
+         target folder: `touch build.rs` here and build again\"\n);\n",
+        root = root.display().to_string(),
+    ));
     let lock = root.join("Cargo.lock");
     if lock.exists() {
         code.push_str(
