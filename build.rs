@@ -63,10 +63,10 @@ fn main() {
          \x20   while i < a.len() {{\n        if a[i] != b[i] {{\n            return false;\n        }}\n        i += 1;\n    }}\n\
          \x20   true\n}}\n\
          const _: () = assert!(\n\
-         \x20   same_root({root:?}, env!(\"CARGO_MANIFEST_DIR\")),\n\
+         \x20   same_root(\"{root}\", env!(\"CARGO_MANIFEST_DIR\")),\n\
          \x20   \"the embedded source list was made for another checkout ({root}) that shares this \
          target folder: `touch build.rs` here and build again\"\n);\n",
-        root = root.display().to_string(),
+        root = root.display().to_string().escape_default(),
     ));
     let lock = root.join("Cargo.lock");
     if lock.exists() {

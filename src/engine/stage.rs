@@ -13,8 +13,8 @@ pub type StageError = Box<dyn std::error::Error + Send + Sync>;
 /// One step of the pipeline (collect, train, eval, plot, ...), holding its typed params.
 ///
 /// The engine keys a stage instance by `name`, `version`, `params`, the code `modules` reach
-/// (every source file, the dependency versions those files link, the compiler), its upstream
-/// keys and its seed; `run` must be a function of exactly those.
+/// less `modules_not_run` (every source file, the dependency versions those files link, the
+/// compiler), its upstream keys and its seed; `run` must be a function of exactly those.
 pub trait Stage: Send + Sync {
     /// Stage kind, e.g. `"train"`; names the cache folder `results/cache/<name>/`.
     fn name(&self) -> &str;
