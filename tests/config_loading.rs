@@ -2,8 +2,9 @@
 
 use std::path::{Path, PathBuf};
 
-use gaitlab::config::schema::{GoalBlock, Observation, Sweep};
+use gaitlab::config::schema::{Observation, Sweep};
 use gaitlab::config::{load, Origin};
+use gaitlab::goal::GoalBlock;
 
 fn fixture(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -92,7 +93,7 @@ fn minimal_file_gets_documented_defaults_and_presets_expand() {
     let f = dir.path().join("min.toml");
     std::fs::write(
         &f,
-        "[experiment]\nname = \"min\"\n[goals]\ncon = \"con\"\nmine = { blocks = [\"velocity\", \"phase\"], contact_horizon = 2 }\n",
+        "[experiment]\nname = \"min\"\n[goals]\ncon = \"con\"\nmine = { blocks = [\"velocity\", \"phase\", \"contact\"], contact_horizon = 2 }\n",
     )
     .unwrap();
     let r = load(&f, &[]).unwrap();
@@ -105,12 +106,19 @@ fn minimal_file_gets_documented_defaults_and_presets_expand() {
     assert_eq!(c.train.val_fraction, 0.2);
     assert_eq!(c.rollout.gaits.get("trot"), Some(&1.0));
     assert_eq!(c.plot.formats.len(), 2);
-    assert_eq!(c.goals["con"].blocks, vec![GoalBlock::Contact]);
+    assert_eq!(
+        c.goals["con"].blocks,
+        vec![GoalBlock::Contact { horizon: 1 }]
+    );
     assert_eq!(
         c.goals["mine"].blocks,
-        vec![GoalBlock::Velocity, GoalBlock::Phase]
+        vec![
+            GoalBlock::Velocity,
+            GoalBlock::Phase,
+            GoalBlock::Contact { horizon: 2 }
+        ]
     );
-    assert_eq!(c.goals["mine"].contact_horizon, 2);
+    assert_eq!(c.goals["mine"].contact_horizon(), 2);
 }
 
 #[test]

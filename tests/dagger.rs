@@ -6,9 +6,9 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use gaitlab::config::schema::ActionKind as ConfigAction;
-use gaitlab::dataset::{ActionKind, Dataset};
+use gaitlab::dataset::Dataset;
 use gaitlab::expert::{build_expert, Expert};
+use gaitlab::policy::ActionKind;
 use gaitlab::policy::Policy;
 use gaitlab::robot::RobotDescription;
 use gaitlab::sim::{
@@ -16,7 +16,6 @@ use gaitlab::sim::{
     TerminationLimits,
 };
 use gaitlab::stages::eval::{policy_controller, PolicyStart};
-use gaitlab::stages::policy_io::goal_blocks;
 use gaitlab::stages::rounds::ROUND_ID_BASE;
 use gaitlab::stages::sim_options::sim_options;
 
@@ -158,7 +157,7 @@ fn dagger_rounds_label_the_policys_own_states_with_the_experts_actions() {
         })
         .expect("the BC training of con");
     let policy = Policy::load(&bc.join("policy")).expect("BC policy");
-    let blocks = goal_blocks(&cfg.goals["con"]);
+    let blocks = cfg.goals["con"].blocks.clone();
     let gaits: Vec<String> = cfg.rollout.gaits.keys().cloned().collect();
     let start = PolicyStart {
         gait: &gait,
@@ -170,7 +169,7 @@ fn dagger_rounds_label_the_policys_own_states_with_the_experts_actions() {
         &cfg.expert,
         policy,
         &blocks,
-        ConfigAction::Pd,
+        ActionKind::Pd,
         &gaits,
         &start,
     )

@@ -5,11 +5,11 @@ use std::path::Path;
 use std::sync::Arc;
 
 use gaitlab::dataset::{
-    foot_labels, inspect, ActionKind, ColumnFrame, ColumnRole, Dataset, DatasetError,
-    DatasetSchema, DatasetWriter, PdGains, RowValues, SampleState, SchemaSpec, PARQUET_FILE,
-    SIDECAR_FILE,
+    foot_labels, inspect, ColumnFrame, ColumnRole, Dataset, DatasetError, DatasetSchema,
+    DatasetWriter, PdGains, RowValues, SampleState, SchemaSpec, PARQUET_FILE, SIDECAR_FILE,
 };
 use gaitlab::goal::{preset, FeatureScaling, FootSwitch, GoalBlock, GoalInputs};
+use gaitlab::policy::ActionKind;
 use gaitlab::robot::StateLayout;
 use gaitlab::sim::RobotState;
 use nalgebra::{DVector, UnitQuaternion, Vector3};
@@ -175,10 +175,7 @@ fn schema_lists_columns_in_order_with_units_and_roles() {
     assert_eq!(state[0].name, "gravity_b_x");
     assert_eq!(state[15].name, "base_lin_vel_b_x");
     assert!(state.iter().all(|f| s.column(&f.name).is_some()));
-    assert_eq!(
-        s.action_columns(ActionKind::PdTarget)[0],
-        "qpd_FL_hip_joint"
-    );
+    assert_eq!(s.action_columns(ActionKind::Pd)[0], "qpd_FL_hip_joint");
 
     // Horizon-1 contact goal reads the first switch of the stored two.
     let con = s.goal_features(&preset("vel_gait_con").unwrap()).unwrap();

@@ -138,10 +138,7 @@ fn online_equals_row(
     let mut expert = build_expert(&desc, &section, "walk", cmd, k).unwrap();
     expert.request_gait(switch[0].0, &switch[0].1).unwrap();
     let planner = GoalPlanner::build(&desc, &section, "walk", cmd, k).unwrap();
-    let policy = untrained_policy(
-        &inputs,
-        schema.action_columns(gaitlab::dataset::ActionKind::Torque),
-    );
+    let policy = untrained_policy(&inputs, schema.action_columns(ActionKind::Torque));
     let mut online =
         PolicyController::new(policy, planner, &schema, blocks.clone(), cmd, &switch).unwrap();
 

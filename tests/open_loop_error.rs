@@ -5,8 +5,7 @@
 use std::sync::Arc;
 
 use gaitlab::dataset::{
-    foot_labels, ActionKind as DatasetAction, Dataset, DatasetSchema, DatasetWriter, PdGains,
-    RowValues, SampleState, SchemaSpec,
+    foot_labels, Dataset, DatasetSchema, DatasetWriter, PdGains, RowValues, SampleState, SchemaSpec,
 };
 use gaitlab::eval::open_loop::{open_loop_error, RolloutPart};
 use gaitlab::goal::GoalBlock;
@@ -94,7 +93,7 @@ fn open_loop_error_bins_rows_by_gait_phase_and_split() {
         weights,
         InputLayout::new(vec![FeatureGroup::raw("goal_phase", 1)]).unwrap(),
         OutputLayout::new(
-            schema.action_columns(DatasetAction::Torque),
+            schema.action_columns(ActionKind::Torque),
             ActionKind::Torque,
         )
         .unwrap(),
@@ -153,11 +152,8 @@ fn open_loop_error_bins_rows_by_gait_phase_and_split() {
     // label is τ / kp, so a constant target ACTION costs |kp ACTION − τ| per joint.
     let kp = schema.gains().kp.clone();
     let pd = PolicyCheckpoint {
-        output_layout: OutputLayout::new(
-            schema.action_columns(DatasetAction::PdTarget),
-            ActionKind::Pd,
-        )
-        .unwrap(),
+        output_layout: OutputLayout::new(schema.action_columns(ActionKind::Pd), ActionKind::Pd)
+            .unwrap(),
         ..ckpt
     };
     let report = open_loop_error(&ds, &pd, 4).unwrap();

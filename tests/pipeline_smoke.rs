@@ -61,7 +61,7 @@ fn smoke_runs_the_whole_dag_and_a_rerun_is_a_no_op() {
     // Training on the smoke dataset reduces the loss.
     for t in entries(dir.path(), "train") {
         let path = t.join("out").join("curve.parquet");
-        let table = gaitlab::stages::report::columns::Table::read_parquet(&path).unwrap();
+        let table = gaitlab::stages::table::Table::read_parquet(&path).unwrap();
         let cols = [table.floats("train_loss").unwrap()];
         let loss = &cols[0];
         assert!(

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use gaitlab::dataset::Dataset;
 use gaitlab::robot::StateLayout;
-use gaitlab::stages::report::read_episode_table;
+use gaitlab::stages::table::read_episode_table;
 
 mod common;
 use common::entries;

@@ -7,10 +7,13 @@ use std::path::{Path, PathBuf};
 
 use gaitlab::config::Config;
 use gaitlab::engine::Stage;
+use gaitlab::goal::GoalPreset;
+use gaitlab::policy::ActionKind;
 use gaitlab::stages::plot::Plot;
 use gaitlab::stages::report::{
     render_report, render_report_detailed, ReportError, ReportInputs, ReportParams, Verdict,
 };
+use gaitlab::stages::train_record::TrainRecord;
 use polars::prelude::*;
 
 const CONFIG: &str = r#"
@@ -255,6 +258,7 @@ fn write_train(dir: &Path, policy: &str, seed: u64, epochs: u32) {
         .collect();
     let val: Vec<f64> = train.iter().map(|t| 1.2 * t).collect();
     let secs: Vec<f64> = e.iter().map(|&i| 0.5 * (i + 1) as f64).collect();
+    let (last_train, last_val) = (train.last().copied(), val.last().copied());
     let mut df = DataFrame::new(
         e.len(),
         vec![
@@ -267,10 +271,22 @@ fn write_train(dir: &Path, policy: &str, seed: u64, epochs: u32) {
     .unwrap();
     let mut file = File::create(dir.join("curve.parquet")).unwrap();
     ParquetWriter::new(&mut file).finish(&mut df).unwrap();
-    std::fs::write(
-        dir.join("train.json"),
-        format!("{{\"policy\": \"{policy}\", \"seed\": {seed}, \"epochs\": {epochs}}}"),
-    )
+    TrainRecord {
+        policy: policy.to_string(),
+        seed,
+        round: 0,
+        goal: GoalPreset::Con.spec(),
+        gaits: vec!["trot".into()],
+        observation: "generic".into(),
+        action: ActionKind::Torque,
+        inputs: 65,
+        outputs: 12,
+        rows: 1000,
+        final_train_loss: last_train,
+        final_val_loss: last_val,
+        best_val_loss: last_val,
+    }
+    .write(dir)
     .unwrap();
 }
 

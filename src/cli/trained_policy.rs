@@ -6,37 +6,21 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use serde::Deserialize;
 use serde_json::json;
 
 use super::controllers::EpisodeController;
 use super::CliError;
-use crate::config::schema::{ActionKind, ExpertSection};
+use crate::config::schema::ExpertSection;
 use crate::eval::{EpisodeSpec, PolicyController};
 use crate::expert::{build_expert, Expert};
 use crate::goal::GoalBlock;
+use crate::policy::ActionKind;
 use crate::policy::Policy;
 use crate::robot::{RobotDescription, StateLayout};
 use crate::sim::{Actuation, Controller, RobotState};
 use crate::stages::eval::{policy_controller, PolicyStart};
-use crate::stages::train::{POLICY_DIR, TRAIN_INFO_FILE};
-
-/// The part of `train.json` needed to run the policy again.
-#[derive(Debug, Deserialize)]
-struct TrainInfo {
-    blocks: Vec<String>,
-    contact_horizon: u32,
-    gaits: Vec<String>,
-    action: ActionKind,
-    /// State layout the policy observes (absent in files written before layouts existed,
-    /// which were all generic).
-    #[serde(default = "generic_layout")]
-    observation: String,
-}
-
-fn generic_layout() -> String {
-    StateLayout::Generic.name().to_string()
-}
+use crate::stages::train::POLICY_DIR;
+use crate::stages::train_record::{TrainRecord, TRAIN_RECORD_FILE};
 
 /// A published policy: weights plus what its inputs and outputs mean.
 pub struct TrainedPolicy {
@@ -50,38 +34,17 @@ pub struct TrainedPolicy {
 impl TrainedPolicy {
     /// Reads `dir/policy/` and `dir/train.json`.
     pub fn load(dir: &Path) -> Result<Self, CliError> {
-        let info_path = dir.join(TRAIN_INFO_FILE);
-        let text = std::fs::read_to_string(&info_path).map_err(|e| {
+        let info = TrainRecord::read(dir).map_err(|e| {
             CliError::Input(format!(
-                "--policy {}: cannot read {} ({e}); expected a train stage output or \
+                "--policy {}: {e}; expected a train stage output or \
                  results/<experiment>/policies/<goal>_seed<s>",
-                dir.display(),
-                info_path.display()
+                dir.display()
             ))
         })?;
-        let info: TrainInfo = serde_json::from_str(&text).map_err(|e| {
-            CliError::Input(format!(
-                "{}: {e} (written by an older gaitlab? rerun its train stage)",
-                info_path.display()
-            ))
-        })?;
-        let blocks = info
-            .blocks
-            .iter()
-            .map(|b| {
-                GoalBlock::parse(b, info.contact_horizon as usize).ok_or_else(|| {
-                    CliError::Input(format!(
-                        "{}: unknown goal block `{b}` (expected contact, velocity, gait, phase, phase_cycle, \
-                         next_touchdown, next_touchdown_heading)",
-                        info_path.display()
-                    ))
-                })
-            })
-            .collect::<Result<_, _>>()?;
         let observation = StateLayout::parse(&info.observation).ok_or_else(|| {
             CliError::Input(format!(
                 "{}: unknown observation layout `{}` (expected one of {})",
-                info_path.display(),
+                dir.join(TRAIN_RECORD_FILE).display(),
                 info.observation,
                 StateLayout::NAMES.join(", ")
             ))
@@ -90,7 +53,7 @@ impl TrainedPolicy {
             .map_err(|e| CliError::Input(format!("--policy {}: {e}", dir.display())))?;
         Ok(Self {
             policy,
-            blocks,
+            blocks: info.goal.blocks,
             gaits: info.gaits,
             action: info.action,
             observation,

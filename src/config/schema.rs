@@ -10,6 +10,9 @@ use std::fmt;
 use serde::de::{self, MapAccess, SeqAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize};
 
+use crate::goal::GoalSpec;
+use crate::policy::ActionKind;
+
 /// A whole experiment after `extends` and `--set` have been applied.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -517,131 +520,6 @@ impl Default for Pushes {
             direction: PushDirectionKind::default(),
         }
     }
-}
-
-/// One goal feature block; a policy's goal is a list of them.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum GoalBlock {
-    /// Next contact modes, base-frame foot targets and time to switch.
-    Contact,
-    /// Commanded base velocity.
-    Velocity,
-    /// One-hot gait identity.
-    Gait,
-    /// Gait phase.
-    Phase,
-    /// Gait phase as (sin 2πφ, cos 2πφ), continuous through the cycle wrap.
-    PhaseCycle,
-    /// The biped contact goal: the next touchdown's target relative to the base (world
-    /// axes) and the time to it (reactive_planners_ccbc's Con.).
-    NextTouchdown,
-    /// The next touchdown in the base's heading frame (yaw-invariant) and the time to it.
-    NextTouchdownHeading,
-}
-
-/// The paper's four goal representations, usable as `name = "preset"`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum GoalPreset {
-    /// `contact`.
-    Con,
-    /// `velocity + gait + phase` (the paper's Vel.+Gait).
-    VelGait,
-    /// `velocity + gait + phase + contact`.
-    VelGaitCon,
-    /// `contact + gait`.
-    ConGait,
-}
-
-impl GoalPreset {
-    /// All preset names, as accepted in TOML.
-    pub const NAMES: &'static [&'static str] = &["con", "vel_gait", "vel_gait_con", "con_gait"];
-
-    /// The blocks this preset stands for.
-    pub fn blocks(self) -> Vec<GoalBlock> {
-        use GoalBlock::*;
-        match self {
-            GoalPreset::Con => vec![Contact],
-            GoalPreset::VelGait => vec![Velocity, Gait, Phase],
-            GoalPreset::VelGaitCon => vec![Velocity, Gait, Phase, Contact],
-            GoalPreset::ConGait => vec![Contact, Gait],
-        }
-    }
-
-    fn from_name(name: &str) -> Option<Self> {
-        Some(match name {
-            "con" => GoalPreset::Con,
-            "vel_gait" => GoalPreset::VelGait,
-            "vel_gait_con" => GoalPreset::VelGaitCon,
-            "con_gait" => GoalPreset::ConGait,
-            _ => return None,
-        })
-    }
-}
-
-/// A policy's goal representation: `{ blocks = [...], contact_horizon = K }`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct GoalSpec {
-    /// Feature blocks, concatenated in this order (required).
-    pub blocks: Vec<GoalBlock>,
-    /// Number of upcoming contact switches in the `contact` block (default 1).
-    pub contact_horizon: u32,
-}
-
-fn default_contact_horizon() -> u32 {
-    1
-}
-
-/// The explicit-table form of a goal, decoded by the derive (keeps `deny_unknown_fields`).
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct GoalTable {
-    blocks: Vec<GoalBlock>,
-    #[serde(default = "default_contact_horizon")]
-    contact_horizon: u32,
-}
-
-impl<'de> Deserialize<'de> for GoalSpec {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl<'de> Visitor<'de> for V {
-            type Value = GoalSpec;
-            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                write!(
-                    f,
-                    "a preset name ({}) or a table {{ blocks = [...] }}",
-                    GoalPreset::NAMES.join(", ")
-                )
-            }
-            fn visit_str<E: de::Error>(self, s: &str) -> Result<GoalSpec, E> {
-                let preset = GoalPreset::from_name(s)
-                    .ok_or_else(|| E::unknown_variant(s, GoalPreset::NAMES))?;
-                Ok(GoalSpec {
-                    blocks: preset.blocks(),
-                    contact_horizon: default_contact_horizon(),
-                })
-            }
-            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<GoalSpec, A::Error> {
-                let t = GoalTable::deserialize(de::value::MapAccessDeserializer::new(map))?;
-                Ok(GoalSpec {
-                    blocks: t.blocks,
-                    contact_horizon: t.contact_horizon,
-                })
-            }
-        }
-        d.deserialize_any(V)
-    }
-}
-
-/// Policy output.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ActionKind {
-    /// Joint torques.
-    Torque,
-    /// PD position targets.
-    Pd,
 }
 
 /// Hidden-layer nonlinearity.

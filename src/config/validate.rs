@@ -5,6 +5,7 @@
 use std::collections::BTreeSet;
 
 use super::schema::*;
+use crate::goal::GoalSpec;
 
 /// One failed check: the offending key path (`rollout.vx`, `eval.0.vx.step`) and what was wrong.
 #[derive(Debug, Clone, PartialEq)]
@@ -413,10 +414,10 @@ impl Validate for GoalSpec {
             format!("{:?}", self.blocks),
         );
         c.check(
-            self.contact_horizon >= 1,
+            self.contact_horizon() >= 1,
             "contact_horizon",
             "at least 1 switch",
-            self.contact_horizon,
+            self.contact_horizon(),
         );
     }
 }

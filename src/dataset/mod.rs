@@ -22,8 +22,8 @@ pub use inspect::{inspect, ColumnStats, GaitCounts, InspectReport};
 pub use reader::{Dataset, MatrixElement};
 pub use row::{RowValues, SampleState};
 pub use schema::{
-    foot_labels, ActionKind, ColumnDtype, ColumnFrame, ColumnRole, ColumnSpec, DatasetSchema,
-    PdGains, SchemaSpec,
+    foot_labels, ColumnDtype, ColumnFrame, ColumnRole, ColumnSpec, DatasetSchema, PdGains,
+    SchemaSpec,
 };
 pub use sidecar::{DatasetSidecar, FORMAT, FORMAT_VERSION, PARQUET_FILE, SIDECAR_FILE};
 pub use writer::{ConstantColumn, DatasetWriter, WrittenDataset};

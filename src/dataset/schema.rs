@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use super::DatasetError;
 use crate::goal::{block_width, write_blocks, Feature, FeatureScaling, GoalBlock, GoalInputs};
+use crate::policy::ActionKind;
 use crate::robot::StateLayout;
 
 /// Storage type of a column in the parquet file.
@@ -116,15 +117,6 @@ pub struct SchemaSpec {
     /// (absent from the sidecar when generic, so generic datasets are unchanged).
     #[serde(default, skip_serializing_if = "StateLayout::is_generic")]
     pub state_layout: StateLayout,
-}
-
-/// Which action columns to select.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ActionKind {
-    /// `tau_<joint>`: joint torques.
-    Torque,
-    /// `qpd_<joint>`: equivalent PD position targets.
-    PdTarget,
 }
 
 /// The ordered column list of a dataset.
@@ -566,7 +558,7 @@ impl DatasetSchema {
     pub fn action_columns(&self, kind: ActionKind) -> Vec<String> {
         let prefix = match kind {
             ActionKind::Torque => "tau_",
-            ActionKind::PdTarget => "qpd_",
+            ActionKind::Pd => "qpd_",
         };
         self.spec
             .joints

@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 /// One block of goal features.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum GoalBlock {
     /// The next `horizon` contact switches of every foot: mode after the switch (0/1), target
@@ -154,17 +154,4 @@ impl GoalBlock {
             }
         }
     }
-}
-
-/// The paper's four goal representations by preset name.
-pub fn preset(name: &str) -> Option<Vec<GoalBlock>> {
-    let c = GoalBlock::Contact { horizon: 1 };
-    let blocks = match name {
-        "con" => vec![c],
-        "vel_gait" => vec![GoalBlock::Velocity, GoalBlock::Gait, GoalBlock::Phase],
-        "vel_gait_con" => vec![GoalBlock::Velocity, GoalBlock::Gait, GoalBlock::Phase, c],
-        "con_gait" => vec![c, GoalBlock::Gait],
-        _ => return None,
-    };
-    Some(blocks)
 }

@@ -8,11 +8,13 @@ mod block;
 mod features;
 mod heading;
 mod inputs;
+mod spec;
 
-pub use block::{preset, Feature, FeatureScaling, GoalBlock, NEXT_TOUCHDOWN_SWITCHES};
+pub use block::{Feature, FeatureScaling, GoalBlock, NEXT_TOUCHDOWN_SWITCHES};
 pub use features::{block_width, write_blocks};
 pub use heading::{heading_rotation, tilt_quaternion, to_heading};
 pub use inputs::{next_touchdown, planned_contact, target_world_aligned, FootSwitch, GoalInputs};
+pub use spec::{preset, GoalPreset, GoalSpec};
 
 /// Errors building goal features.
 #[derive(Debug, thiserror::Error)]

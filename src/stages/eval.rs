@@ -9,12 +9,14 @@ use std::sync::Arc;
 use rayon::prelude::*;
 use serde_json::json;
 
-use crate::config::schema::{ActionKind, EvalGrid, ExpertSection, GoalSpec, SimSection};
+use crate::config::schema::{EvalGrid, ExpertSection, SimSection};
 use crate::config::Resolved;
 use crate::engine::stage::{Stage, StageContext, StageError, StageInstance, Summary};
 use crate::eval::GoalPlanner;
 use crate::eval::{expand_grid, in_range, scaled_error, EpisodeSpec, PolicyController};
 use crate::expert::build_expert;
+use crate::goal::GoalSpec;
+use crate::policy::ActionKind;
 use crate::policy::Policy;
 use crate::robot::RobotDescription;
 use crate::sim::{
@@ -24,10 +26,9 @@ use crate::stages::code_not_run::code_not_run;
 use crate::stages::sim_options::sim_options;
 
 use super::collect::{dataset_gaits, dataset_schema};
-use super::policy_io::goal_blocks;
 use super::robot_inputs::{load_robot, RobotSource};
 use super::rounds::{rounds_of, train_id};
-use super::table::{Table, Values};
+use super::table::{episodes_table, load_episodes, Episode};
 use super::train::POLICY_DIR;
 
 /// Who drives the robot in an eval instance.
@@ -120,7 +121,7 @@ impl EvalStage {
                     desc,
                     &self.expert,
                     p.clone(),
-                    &goal_blocks(goal),
+                    &goal.blocks,
                     *action,
                     &self.gaits,
                     &PolicyStart::of(spec),
@@ -285,21 +286,18 @@ impl Stage for EvalStage {
                     .upstream_of("eval")
                     .next()
                     .ok_or("policy eval needs the expert eval of its grid upstream")?;
-                let path = up.dir.join("episodes.parquet");
-                let table = super::report::columns::Table::read_parquet(&path)?;
-                let cols = [table.floats("v_policy_x")?, table.floats("v_policy_y")?];
-                if cols[0].len() != specs.len() {
+                let expert = load_episodes(&up.dir)?;
+                if expert.len() != specs.len() {
                     return Err(format!(
                         "expert eval has {} episodes, this grid {}",
-                        cols[0].len(),
+                        expert.len(),
                         specs.len()
                     )
                     .into());
                 }
-                cols[0]
+                expert
                     .iter()
-                    .zip(&cols[1])
-                    .map(|(x, y)| [*x, *y])
+                    .map(|e| [e.v_policy_x, e.v_policy_y])
                     .collect()
             }
         };
@@ -314,79 +312,43 @@ impl Stage for EvalStage {
             .iter()
             .map(|s| in_range(s.vx, s.vy, self.range.0, self.range.1))
             .collect();
-        Table::new()
-            .column("grid", Values::Str(vec![self.grid.name.clone(); n]))
-            .column("policy", Values::Str(vec![name.clone(); n]))
-            .column("seed", Values::U64(vec![seed; n]))
-            .column("round", Values::U32(vec![round; n]))
-            .column(
-                "gait",
-                Values::Str(specs.iter().map(|s| s.gait.clone()).collect()),
-            )
-            .column("vx", Values::F64(specs.iter().map(|s| s.vx).collect()))
-            .column("vy", Values::F64(specs.iter().map(|s| s.vy).collect()))
-            .column(
-                "episode",
-                Values::U32(specs.iter().map(|s| s.episode).collect()),
-            )
-            .column("in_distribution", Values::Bool(in_dist.clone()))
-            .column(
-                "switching",
-                Values::Bool(specs.iter().map(|s| !s.switches.is_empty()).collect()),
-            )
-            .column(
-                "t_surv",
-                Values::F64(results.iter().map(|r| r.t_surv).collect()),
-            )
-            .column(
-                "t_max",
-                Values::F64(specs.iter().map(|s| s.seconds).collect()),
-            )
-            .column(
-                "termination",
-                Values::Str(results.iter().map(|r| r.termination.clone()).collect()),
-            )
-            .column(
-                "v_policy_x",
-                Values::F64(results.iter().map(|r| r.v[0]).collect()),
-            )
-            .column(
-                "v_policy_y",
-                Values::F64(results.iter().map(|r| r.v[1]).collect()),
-            )
-            .column(
-                "v_expert_x",
-                Values::F64(v_expert.iter().map(|v| v[0]).collect()),
-            )
-            .column(
-                "v_expert_y",
-                Values::F64(v_expert.iter().map(|v| v[1]).collect()),
-            )
-            .column("scaled_error", Values::F64(eps.clone()))
-            .column(
-                "cmd_speed",
-                Values::F64(specs.iter().map(|s| s.speed).collect()),
-            )
-            .column(
-                "cmd_direction_deg",
-                Values::F64(specs.iter().map(|s| s.direction_deg).collect()),
-            )
-            .write(out, "episodes")?;
-        let survived = results
+        let episodes: Vec<Episode> = specs
             .iter()
-            .zip(&specs)
-            .filter(|(r, s)| r.t_surv >= s.seconds - 1e-9)
-            .count();
+            .zip(&results)
+            .zip(&v_expert)
+            .enumerate()
+            .map(|(i, ((spec, r), ve))| Episode {
+                grid: self.grid.name.clone(),
+                policy: name.clone(),
+                seed,
+                round,
+                gait: spec.gait.clone(),
+                vx: spec.vx,
+                vy: spec.vy,
+                episode: spec.episode,
+                in_distribution: in_dist[i],
+                switching: !spec.switches.is_empty(),
+                t_surv: r.t_surv,
+                t_max: spec.seconds,
+                termination: r.termination.clone(),
+                v_policy_x: r.v[0],
+                v_policy_y: r.v[1],
+                v_expert_x: ve[0],
+                v_expert_y: ve[1],
+                scaled_error: eps[i],
+                cmd_speed: spec.speed,
+                cmd_direction_deg: spec.direction_deg,
+            })
+            .collect();
+        episodes_table(&episodes).write(&out.join("episodes"))?;
+        let survived = episodes.iter().filter(|e| e.survived()).count();
         let survival = survived as f64 / n.max(1) as f64;
         let mean_eps = eps.iter().sum::<f64>() / n.max(1) as f64;
         let ood: Vec<usize> = (0..n).filter(|&i| !in_dist[i]).collect();
         let ood_survival = if ood.is_empty() {
             f64::NAN
         } else {
-            ood.iter()
-                .filter(|&&i| results[i].t_surv >= specs[i].seconds - 1e-9)
-                .count() as f64
-                / ood.len() as f64
+            ood.iter().filter(|&&i| episodes[i].survived()).count() as f64 / ood.len() as f64
         };
         std::fs::write(
             out.join("eval.json"),

@@ -14,6 +14,7 @@ mod seeds;
 pub mod sim_options;
 pub mod table;
 pub mod train;
+pub mod train_record;
 
 pub use seeds::item_seed;
 

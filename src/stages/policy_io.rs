@@ -2,30 +2,11 @@
 //! train stage (reading dataset columns) and the eval stage (building observations online)
 //! share.
 
-use crate::config::schema::{ActionKind as ConfigAction, GoalBlock as ConfigBlock, GoalSpec};
-use crate::dataset::{ActionKind as DatasetAction, DatasetSchema};
+use crate::dataset::DatasetSchema;
 use crate::goal::{FeatureScaling, GoalBlock};
 use crate::policy::{ActionKind, FeatureGroup, InputLayout, OutputLayout};
 
 use super::StageError;
-
-/// The goal blocks of a `[goals]` entry.
-pub fn goal_blocks(spec: &GoalSpec) -> Vec<GoalBlock> {
-    spec.blocks
-        .iter()
-        .map(|b| match b {
-            ConfigBlock::Contact => GoalBlock::Contact {
-                horizon: spec.contact_horizon as usize,
-            },
-            ConfigBlock::Velocity => GoalBlock::Velocity,
-            ConfigBlock::Gait => GoalBlock::Gait,
-            ConfigBlock::Phase => GoalBlock::Phase,
-            ConfigBlock::PhaseCycle => GoalBlock::PhaseCycle,
-            ConfigBlock::NextTouchdown => GoalBlock::NextTouchdown,
-            ConfigBlock::NextTouchdownHeading => GoalBlock::NextTouchdownHeading,
-        })
-        .collect()
-}
 
 /// Input columns (state features, then goal features) with their scaling, for `blocks`.
 pub fn input_columns(
@@ -58,18 +39,9 @@ pub fn input_layout(columns: &[(String, FeatureScaling)]) -> Result<InputLayout,
 /// Action columns and output layout for the `[network] action` kind.
 pub fn output_columns(
     schema: &DatasetSchema,
-    action: ConfigAction,
+    action: ActionKind,
 ) -> Result<(Vec<String>, OutputLayout), StageError> {
-    let (cols, kind) = match action {
-        ConfigAction::Torque => (
-            schema.action_columns(DatasetAction::Torque),
-            ActionKind::Torque,
-        ),
-        ConfigAction::Pd => (
-            schema.action_columns(DatasetAction::PdTarget),
-            ActionKind::Pd,
-        ),
-    };
-    let layout = OutputLayout::new(cols.clone(), kind)?;
+    let cols = schema.action_columns(action);
+    let layout = OutputLayout::new(cols.clone(), action)?;
     Ok((cols, layout))
 }

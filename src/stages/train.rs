@@ -2,16 +2,18 @@
 //! expert's actions by behaviour cloning.
 //!
 //! Output: `policy/` (safetensors weights + layouts, see src/policy), `curve.parquet`/`.csv`
-//! (epoch, train_loss, val_loss, seconds) and `train.json` (policy, seed, blocks, losses).
+//! (epoch, train_loss, val_loss) and `train.json` (the [`TrainRecord`]: goal, gaits, action
+//! kind, losses).
 
 use std::path::Path;
 
 use serde_json::json;
 
-use crate::config::schema::{DaggerInit, GoalSpec, Loss, NetworkSection, TrainSection};
+use crate::config::schema::{DaggerInit, Loss, NetworkSection, TrainSection};
 use crate::config::Resolved;
 use crate::dataset::{Dataset, DatasetSidecar, SIDECAR_FILE};
 use crate::engine::stage::{Stage, StageContext, StageError, StageInstance, Summary};
+use crate::goal::GoalSpec;
 use crate::policy::{
     fine_tune_with_progress, train_with_progress, BcDataset, LossKind, NetworkConfig,
     PolicyCheckpoint, TrainConfig, DESCRIPTION_FILE, WEIGHTS_FILE,
@@ -19,14 +21,13 @@ use crate::policy::{
 
 use super::code_not_run::no_expert_no_physics;
 use super::collect::DATASET_DIR;
-use super::policy_io::{goal_blocks, input_columns, input_layout, output_columns};
+use super::policy_io::{input_columns, input_layout, output_columns};
 use super::rounds::ROUND_ID_BASE;
 use super::table::{Table, Values};
+use super::train_record::{TrainRecord, TRAIN_RECORD_FILE};
 
 /// Folder of the trained policy inside the stage output.
 pub const POLICY_DIR: &str = "policy";
-/// What the policy was trained on (goal blocks, gaits, action kind, losses), beside [`POLICY_DIR`].
-pub const TRAIN_INFO_FILE: &str = "train.json";
 
 /// Training of one policy for one seed.
 pub struct TrainStage {
@@ -159,8 +160,7 @@ impl Stage for TrainStage {
             .ok_or("train needs a collect stage upstream")?;
         let (_, schema) = DatasetSidecar::read(&collect.dir.join(DATASET_DIR).join(SIDECAR_FILE))?;
         let schema = &schema;
-        let blocks = goal_blocks(&self.goal);
-        let inputs = input_columns(schema, &blocks)?;
+        let inputs = input_columns(schema, &self.goal.blocks)?;
         let layout = input_layout(&inputs)?;
         let (action_cols, out_layout) = output_columns(schema, self.network.action)?;
         let names: Vec<&str> = inputs.iter().map(|(n, _)| n.as_str()).collect();
@@ -219,29 +219,28 @@ impl Stage for TrainStage {
                         .collect(),
                 ),
             )
-            .write(out, "curve")?;
+            .write(&out.join("curve"))?;
         let last = curve.last();
         let best_val = curve
             .iter()
             .filter_map(|e| e.val_loss)
             .fold(f64::INFINITY, f64::min);
-        let info = json!({
-            "policy": self.policy,
-            "seed": self.seed,
-            "round": self.round,
-            "blocks": blocks.iter().map(|b| b.name()).collect::<Vec<_>>(),
-            "contact_horizon": self.goal.contact_horizon,
-            "gaits": schema.gaits(),
-            "observation": schema.state_layout().name(),
-            "action": self.network.action,
-            "inputs": inputs.len(),
-            "outputs": a,
-            "rows": n_rows,
-            "final_train_loss": last.map(|e| e.train_loss),
-            "final_val_loss": last.and_then(|e| e.val_loss),
-            "best_val_loss": best_val.is_finite().then_some(best_val),
-        });
-        std::fs::write(out.join(TRAIN_INFO_FILE), serde_json::to_vec_pretty(&info)?)?;
+        TrainRecord {
+            policy: self.policy.clone(),
+            seed: self.seed,
+            round: self.round,
+            goal: self.goal.clone(),
+            gaits: schema.gaits().to_vec(),
+            observation: schema.state_layout().name().to_string(),
+            action: self.network.action,
+            inputs: inputs.len(),
+            outputs: a,
+            rows: n_rows as u64,
+            final_train_loss: last.map(|e| e.train_loss),
+            final_val_loss: last.and_then(|e| e.val_loss),
+            best_val_loss: best_val.is_finite().then_some(best_val),
+        }
+        .write(out)?;
         // The view gets a runnable copy: `gaitlab episode --controller policy --policy <dir>`.
         let view = match self.round {
             0 => format!("policies/{}_seed{}", self.policy, self.seed),
@@ -259,7 +258,7 @@ impl Stage for TrainStage {
                 format!("{POLICY_DIR}/{DESCRIPTION_FILE}"),
                 format!("{view}/{POLICY_DIR}/{DESCRIPTION_FILE}"),
             )
-            .publish(TRAIN_INFO_FILE, format!("{view}/{TRAIN_INFO_FILE}"));
+            .publish(TRAIN_RECORD_FILE, format!("{view}/{TRAIN_RECORD_FILE}"));
         if let Some(e) = last {
             s = s.metric("final_train_loss", e.train_loss);
         }

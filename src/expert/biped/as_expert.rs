@@ -30,12 +30,12 @@ impl Expert for BipedDcmExpert {
     }
 
     fn stats(&self) -> serde_json::Value {
-        let (solves, failures, median, p99) = self.solve_stats();
+        let s = self.solve_stats();
         json!({
-            "stepper_solves": solves,
-            "stepper_failures": failures,
-            "stepper_median_us": median,
-            "stepper_p99_us": p99,
+            "stepper_solves": s.solves,
+            "stepper_failures": s.failures,
+            "stepper_median_us": s.median_ms * 1e3,
+            "stepper_p99_us": s.p99_ms * 1e3,
             "steps": self.steps_taken(),
         })
     }

@@ -10,6 +10,7 @@
 //! direction in the reference heading frame. Gait changes (schedule or `request_gait`) take
 //! effect at the next touchdown; commands are followed through an acceleration ramp.
 
+use crate::expert::solve_times::{SolveStats, SolveTimes};
 use std::sync::Arc;
 
 use nalgebra::{DMatrix, UnitQuaternion, Vector2, Vector3};
@@ -136,10 +137,8 @@ pub struct BipedDcmExpert {
     schedule: Vec<GaitCommand>,
     jacobian: DMatrix<f64>,
     gravity: Vec<f64>,
-    /// Stepper solve times, µs.
-    solve_us: Vec<f64>,
-    /// Stepper solves that failed (the previous plan was kept).
-    solve_failures: usize,
+    /// Stepper solve times and failures (a failed solve keeps the step's previous plan).
+    solve_times: SolveTimes,
 }
 
 impl std::fmt::Debug for BipedDcmExpert {
@@ -224,8 +223,7 @@ impl BipedDcmExpert {
             schedule,
             jacobian: DMatrix::zeros(6, nv),
             gravity: vec![0.0; nv],
-            solve_us: Vec::new(),
-            solve_failures: 0,
+            solve_times: SolveTimes::default(),
             data,
             model,
         })
@@ -304,18 +302,9 @@ impl BipedDcmExpert {
         }
     }
 
-    /// Stepper statistics: (solves, failures, median µs, p99 µs).
-    pub fn solve_stats(&self) -> (usize, usize, f64, f64) {
-        let mut t = self.solve_us.clone();
-        t.sort_by(f64::total_cmp);
-        let pick = |p: f64| {
-            if t.is_empty() {
-                0.0
-            } else {
-                t[((t.len() - 1) as f64 * p).round() as usize]
-            }
-        };
-        (t.len(), self.solve_failures, pick(0.5), pick(0.99))
+    /// Stepper QP statistics so far.
+    pub fn solve_stats(&self) -> SolveStats {
+        self.solve_times.stats()
     }
 
     /// The commanded velocity (vx, vy), heading frame.
@@ -608,15 +597,12 @@ impl BipedDcmExpert {
             };
             let started = std::time::Instant::now();
             let solved = self.stepper.solve(&input);
-            self.solve_us.push(started.elapsed().as_secs_f64() * 1e6);
+            self.solve_times.record(started.elapsed(), solved.is_ok());
             // A failed solve (rare: iteration limit on a far-off state) keeps the last plan of
             // this step rather than ending the episode.
             let sol = match (solved, self.st.plan) {
                 (Ok(sol), _) => sol,
-                (Err(_), Some(prev)) => {
-                    self.solve_failures += 1;
-                    prev
-                }
+                (Err(_), Some(prev)) => prev,
                 (Err(e), None) => return Err(e),
             };
             self.st.plan = Some(sol);

@@ -6,6 +6,7 @@
 //! gets a stance force (the MPC force of the current knot) or a swing-spline target, and the
 //! whole-body layer turns those into joint torques.
 
+use crate::expert::solve_times::{SolveStats, SolveTimes};
 use std::sync::Arc;
 
 use nalgebra::{Vector2, Vector3};
@@ -133,21 +134,6 @@ fn has_flight_phase(gait: &Gait) -> bool {
     (0..200).any(|k| (0..gait.n_feet()).all(|i| !gait.in_stance(i, k as f64 / 200.0)))
 }
 
-/// MPC solve-time statistics of an expert run.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct MpcStats {
-    /// Number of solves.
-    pub solves: usize,
-    /// Solves that failed (the previous forces were kept).
-    pub failures: usize,
-    /// Median solve time (ms).
-    pub median_ms: f64,
-    /// 99th percentile solve time (ms).
-    pub p99_ms: f64,
-    /// Longest solve (ms).
-    pub max_ms: f64,
-}
-
 /// The Go2 convex-MPC expert.
 pub struct QuadrupedMpcExpert {
     desc: Arc<RobotDescription>,
@@ -173,7 +159,8 @@ pub struct QuadrupedMpcExpert {
     tasks: Vec<FootTask>,
     reference: Vec<SrbState>,
     knot_feet: Vec<Vector3<f64>>,
-    solve_ms: Vec<f64>,
+    solve_times: SolveTimes,
+    /// Inertia updates the solver refused (counted with the failed solves).
     failures: usize,
     started: bool,
 }
@@ -231,7 +218,7 @@ impl QuadrupedMpcExpert {
             tasks: Vec::with_capacity(nf),
             reference: Vec::with_capacity(n),
             knot_feet: vec![Vector3::zeros(); n * nf],
-            solve_ms: Vec::new(),
+            solve_times: SolveTimes::default(),
             failures: 0,
             started: false,
             desc,
@@ -295,23 +282,10 @@ impl QuadrupedMpcExpert {
     }
 
     /// MPC solve-time statistics so far.
-    pub fn mpc_stats(&self) -> MpcStats {
-        let mut t = self.solve_ms.clone();
-        t.sort_by(f64::total_cmp);
-        let pick = |p: f64| {
-            if t.is_empty() {
-                0.0
-            } else {
-                t[((t.len() - 1) as f64 * p).round() as usize]
-            }
-        };
-        MpcStats {
-            solves: t.len(),
-            failures: self.failures,
-            median_ms: pick(0.5),
-            p99_ms: pick(0.99),
-            max_ms: pick(1.0),
-        }
+    pub fn mpc_stats(&self) -> SolveStats {
+        let mut s = self.solve_times.stats();
+        s.failures += self.failures;
+        s
     }
 
     /// Solves the MPC for the planner's fresh plan and retargets the swing feet.
@@ -392,15 +366,14 @@ impl QuadrupedMpcExpert {
             schedule: &sched,
             foot_pos: &self.knot_feet,
         };
+        let started = std::time::Instant::now();
         match self.mpc.solve(&input) {
             Ok(sol) => {
                 self.forces.copy_from_slice(&sol.forces);
                 self.t_plan = t;
-                if self.solve_ms.len() < 1_000_000 {
-                    self.solve_ms.push(sol.solve_time.as_secs_f64() * 1e3);
-                }
+                self.solve_times.record(sol.solve_time, true);
             }
-            Err(_) => self.failures += 1,
+            Err(_) => self.solve_times.record(started.elapsed(), false),
         }
         // retarget swing feet to the new footholds
         for i in 0..nf {

@@ -11,8 +11,9 @@ use crate::gait::Gait;
 use crate::robot::RobotDescription;
 use crate::sim::{run_episode, EpisodeOptions, Push, SimOptions, Simulator};
 
-use super::controller::{ExpertConfig, ExpertError, MpcStats, QuadrupedMpcExpert};
+use super::controller::{ExpertConfig, ExpertError, QuadrupedMpcExpert};
 use super::foothold::VelocityCommand;
+use crate::expert::solve_times::SolveStats;
 
 /// Settings of one expert episode.
 #[derive(Debug, Clone, PartialEq)]
@@ -45,7 +46,7 @@ pub struct ExpertEpisodeResult {
     /// ‖mean velocity − commanded velocity‖ (m/s); the heading stays near 0 on the grid.
     pub velocity_error: f64,
     /// MPC solve-time statistics.
-    pub mpc: MpcStats,
+    pub mpc: SolveStats,
     /// Wall time of the episode (s).
     pub wall_s: f64,
 }

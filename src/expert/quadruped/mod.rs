@@ -15,4 +15,4 @@ pub mod swing;
 pub mod switch_trials;
 pub mod whole_body;
 
-pub use controller::{ExpertConfig, ExpertError, MpcStats, QuadrupedMpcExpert};
+pub use controller::{ExpertConfig, ExpertError, QuadrupedMpcExpert};

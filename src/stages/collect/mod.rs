@@ -67,7 +67,7 @@ impl CollectStage {
         let declared: Vec<GoalBlock> = cfg
             .goals
             .values()
-            .flat_map(crate::stages::policy_io::goal_blocks)
+            .flat_map(|g| g.blocks.iter().copied())
             .collect();
         let extra_blocks = optional_blocks(&declared);
         // Only experiments that declare an optional block store it (and key on it).

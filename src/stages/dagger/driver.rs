@@ -2,8 +2,8 @@
 //! same visited states and its action is recorded as the label; the applied torque mixes the
 //! two as `β τ_expert + (1 − β) τ_policy`.
 
-use crate::config::schema::ActionKind;
 use crate::eval::PolicyController;
+use crate::policy::ActionKind;
 use crate::sim::{Actuation, Controller, RobotState};
 
 use crate::stages::collect::recorder::Recorder;

@@ -17,13 +17,13 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde_json::json;
 
-use crate::config::schema::{
-    ActionKind, DaggerInit, ExpertSection, GoalSpec, RolloutSection, SimSection,
-};
+use crate::config::schema::{DaggerInit, ExpertSection, RolloutSection, SimSection};
 use crate::config::Resolved;
 use crate::dataset::{ConstantColumn, DatasetSchema, DatasetSidecar, DatasetWriter, SIDECAR_FILE};
 use crate::engine::stage::{Stage, StageContext, StageError, StageInstance, Summary};
 use crate::expert::build_expert;
+use crate::goal::GoalSpec;
+use crate::policy::ActionKind;
 use crate::policy::Policy;
 use crate::robot::RobotDescription;
 use crate::sim::{run_episode, EpisodeOptions, Simulator, TerminationLimits};
@@ -34,7 +34,6 @@ use super::collect::recorder::Recorder;
 use super::collect::segments::{sample_segments, Segment};
 use super::collect::{DATASET_DIR, STORED_CONTACT_HORIZON};
 use super::eval::{policy_controller, PolicyStart};
-use super::policy_io::goal_blocks;
 use super::robot_inputs::{load_robot, RobotSource};
 use super::rounds::{rounds_of, train_id, ROUND_ID_BASE};
 use super::train::{TrainStage, POLICY_DIR};
@@ -160,12 +159,12 @@ impl DaggerStage {
             command,
             switches: &[],
         };
-        let blocks = goal_blocks(&self.goal);
+        let blocks = &self.goal.blocks;
         let (controller, _) = policy_controller(
             desc,
             &self.expert,
             policy.clone(),
-            &blocks,
+            blocks,
             self.action,
             &self.gaits,
             &start,

@@ -14,12 +14,12 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use crate::config::schema::GoalBlock;
+use crate::goal::GoalBlock;
 
-use super::episodes::Episode;
 use super::lateral::{lateral_stats, LateralStats};
-use super::policies::{PolicyCatalog, EXPERT};
+use super::policies::{PolicyCatalog, CONTACT, EXPERT};
 use super::summary::SummaryRow;
+use crate::stages::table::Episode;
 
 /// A cell counts as survived when at least this share of its episodes survived.
 pub const CELL_SURVIVAL_THRESHOLD: f64 = 0.5;
@@ -177,9 +177,9 @@ pub fn check_claims(
         .cloned()
         .collect();
     let ood = ood_stats(&cartesian, by_policy, catalog);
-    let con = catalog.find_by_blocks(&[GoalBlock::Contact], "con");
+    let con = catalog.find_by_blocks(&[CONTACT], "con");
     let vgc = catalog.find_by_blocks(
-        &[GoalBlock::Velocity, GoalBlock::Gait, GoalBlock::Contact],
+        &[GoalBlock::Velocity, GoalBlock::Gait, CONTACT],
         "vel_gait_con",
     );
     let mut checks = Vec::new();

@@ -5,8 +5,8 @@
 use std::collections::BTreeMap;
 
 use super::bootstrap::mean_intervals;
-use super::episodes::Episode;
 use super::training::TrainingRun;
+use crate::stages::table::Episode;
 
 /// (survived, ε) per episode, by training seed.
 type BySeed = BTreeMap<u64, Vec<[f64; 2]>>;
@@ -97,7 +97,7 @@ pub fn round_rows(episodes: &[Episode], runs: &[TrainingRun]) -> Vec<RoundRow> {
             let rows: Vec<f64> = runs
                 .iter()
                 .filter(|r| r.policy == policy && r.round == round && by_seed.contains_key(&r.seed))
-                .filter_map(|r| r.rows.map(|n| n as f64))
+                .map(|r| r.rows as f64)
                 .collect();
             let labels = if rows.is_empty() {
                 f64::NAN
@@ -176,7 +176,7 @@ mod tests {
             policy: "con".into(),
             seed,
             round,
-            rows: Some(rows),
+            rows,
             epochs: Vec::new(),
         };
         let runs = vec![

@@ -15,56 +15,9 @@ pub enum ReportError {
         /// The I/O error.
         source: std::io::Error,
     },
-    /// polars could not read or write a table.
-    #[error("table {}: {message}", .path.display())]
-    Table {
-        /// The table file.
-        path: PathBuf,
-        /// polars' message.
-        message: String,
-    },
-    /// A required column is absent.
-    #[error("table {}: missing column `{column}` (found: {found})", .path.display())]
-    MissingColumn {
-        /// The table file.
-        path: PathBuf,
-        /// The column looked for.
-        column: String,
-        /// The columns the file has, comma separated.
-        found: String,
-    },
-    /// A column has the wrong type.
-    #[error("table {}: column `{column}` should be {expected}, got {got}", .path.display())]
-    ColumnType {
-        /// The table file.
-        path: PathBuf,
-        /// The column.
-        column: String,
-        /// Expected type.
-        expected: &'static str,
-        /// Actual polars type.
-        got: String,
-    },
-    /// A value that must be present or valid is not.
-    #[error("table {}: row {row}, column `{column}`: {message}", .path.display())]
-    BadValue {
-        /// The table file.
-        path: PathBuf,
-        /// Zero-based row.
-        row: usize,
-        /// The column.
-        column: String,
-        /// What is wrong.
-        message: String,
-    },
-    /// A JSON file is unreadable or lacks a key.
-    #[error("{}: {message}", .path.display())]
-    Json {
-        /// The JSON file.
-        path: PathBuf,
-        /// What is wrong.
-        message: String,
-    },
+    /// A result table could not be read, validated or written.
+    #[error(transparent)]
+    Table(#[from] crate::stages::table::TableError),
     /// No eval output contained an episode.
     #[error("no episodes to report: the eval outputs {} hold no rows", dirs_list(.dirs))]
     NoEpisodes {
@@ -74,6 +27,9 @@ pub enum ReportError {
     /// A figure could not be drawn.
     #[error(transparent)]
     Plot(#[from] PlotError),
+    /// A train stage's `train.json` could not be read.
+    #[error(transparent)]
+    TrainRecord(#[from] crate::stages::train_record::TrainRecordError),
 }
 
 fn dirs_list(dirs: &[PathBuf]) -> String {

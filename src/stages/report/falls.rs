@@ -6,7 +6,7 @@
 use std::collections::BTreeMap;
 
 use super::bootstrap::mean_intervals;
-use super::episodes::Episode;
+use crate::stages::table::Episode;
 
 /// The short horizon reported beside T_max: reactive_planners_ccbc evaluates 2 s episodes.
 pub const SHORT_HORIZON_S: f64 = 2.0;

@@ -12,13 +12,13 @@ use crate::plot::{
 };
 
 use super::dagger_rounds::RoundRow;
-use super::episodes::Episode;
 use super::error::ReportError;
 use super::lateral::direction_means;
 use super::params::ReportParams;
 use super::policies::PolicyCatalog;
 use super::summary::SummaryRow;
 use super::training::TrainingRun;
+use crate::stages::table::Episode;
 
 /// Folder of the figures inside the stage output (and inside `results/<experiment>/`).
 pub const FIGURE_DIR: &str = "figures";

@@ -10,8 +10,8 @@
 use std::collections::{BTreeMap, BTreeSet};
 
 use super::bootstrap::mean_intervals;
-use super::episodes::Episode;
 use super::policies::{PolicyCatalog, EXPERT};
+use crate::stages::table::Episode;
 
 /// Two commanded directions closer than this (degrees) are the same.
 const DIRECTION_TOL: f64 = 1e-6;

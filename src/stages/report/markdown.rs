@@ -156,14 +156,14 @@ fn configuration(md: &mut String, c: &ReportContent<'_>) {
     let _ = writeln!(md, "| policy | label | goal blocks | contact horizon K |");
     let _ = writeln!(md, "|---|---|---|---|");
     for (name, spec) in &p.goals {
-        let blocks: Vec<String> = spec.blocks.iter().map(enum_name).collect();
+        let blocks: Vec<&str> = spec.blocks.iter().map(|b| b.name()).collect();
         let _ = writeln!(
             md,
             "| {} | {} | {} | {} |",
             cell(name),
             cell(&c.catalog.style(name).label),
             blocks.join(" + "),
-            spec.contact_horizon
+            spec.contact_horizon()
         );
     }
     let _ = writeln!(md, "| expert | Expert | (MPC reference) | |\n");

@@ -12,7 +12,6 @@
 
 pub mod bootstrap;
 pub mod claims;
-pub mod columns;
 pub mod dagger_rounds;
 pub mod episodes;
 pub mod error;
@@ -28,15 +27,16 @@ pub mod training;
 use std::path::{Path, PathBuf};
 
 use crate::engine::Summary;
+use crate::stages::table::Episode;
 
 pub use claims::{check_claims, ClaimCheck, ClaimsReport, OodStats, Verdict};
-pub use episodes::{load_all_episodes, read_episode_table, Episode, EPISODES_FILE};
+pub use episodes::load_all_episodes;
 pub use error::ReportError;
 pub use figures::{FigureFile, FigureKind, Figures};
 pub use params::ReportParams;
 pub use policies::{PolicyCatalog, PolicyStyle, EXPERT};
 pub use summary::{summarize, SummaryRow, ALL_GAITS};
-pub use training::{load_training_runs, TrainingRun, CURVE_FILE, TRAIN_JSON};
+pub use training::{load_training_runs, TrainingRun, CURVE_FILE};
 
 /// File name of the report.
 pub const REPORT_FILE: &str = "report.md";

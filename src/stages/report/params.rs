@@ -6,8 +6,9 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::config::schema::{
-    Config, EvalGrid, GoalSpec, NetworkSection, PlotSection, RobotSection, TrainSection,
+    Config, EvalGrid, NetworkSection, PlotSection, RobotSection, TrainSection,
 };
+use crate::goal::GoalSpec;
 
 /// `[experiment]` keys the report shows.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

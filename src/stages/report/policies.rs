@@ -3,10 +3,13 @@
 
 use std::collections::BTreeMap;
 
-use crate::config::schema::{GoalBlock, GoalSpec};
+use crate::goal::{GoalBlock, GoalSpec};
 
 /// Policy name the eval stage uses for the MPC expert (the reference).
 pub const EXPERT: &str = "expert";
+
+/// The contact block as the report compares blocks: by kind, whatever its horizon.
+pub const CONTACT: GoalBlock = GoalBlock::Contact { horizon: 1 };
 
 /// Palette index of the expert (grey in Tableau 10).
 const EXPERT_COLOR: usize = 9;
@@ -28,8 +31,7 @@ pub struct PolicyStyle {
 /// The paper's Vel.+Gait carries the gait phase, so `phase` next to `velocity` and `gait` is
 /// not spelled out.
 pub fn blocks_label(spec: &GoalSpec) -> String {
-    let implicit_phase =
-        spec.blocks.contains(&GoalBlock::Velocity) && spec.blocks.contains(&GoalBlock::Gait);
+    let implicit_phase = spec.has(GoalBlock::Velocity) && spec.has(GoalBlock::Gait);
     let parts: Vec<&str> = spec
         .blocks
         .iter()
@@ -37,9 +39,9 @@ pub fn blocks_label(spec: &GoalSpec) -> String {
         .map(|b| match b {
             // Both contact goals are the paper's Con.: the quadruped's per-foot switches and
             // the biped's next touchdown (in either frame).
-            GoalBlock::Contact | GoalBlock::NextTouchdown | GoalBlock::NextTouchdownHeading => {
-                "Con."
-            }
+            GoalBlock::Contact { .. }
+            | GoalBlock::NextTouchdown
+            | GoalBlock::NextTouchdownHeading => "Con.",
             GoalBlock::Velocity => "Vel.",
             GoalBlock::Gait => "Gait",
             GoalBlock::Phase => "Phase",
@@ -47,8 +49,8 @@ pub fn blocks_label(spec: &GoalSpec) -> String {
         })
         .collect();
     let mut label = parts.join("+");
-    if spec.contact_horizon != 1 && spec.blocks.contains(&GoalBlock::Contact) {
-        label.push_str(&format!(" (K={})", spec.contact_horizon));
+    if spec.contact_horizon() != 1 && spec.has(CONTACT) {
+        label.push_str(&format!(" (K={})", spec.contact_horizon()));
     }
     label
 }
@@ -60,14 +62,16 @@ fn is_phase(b: &GoalBlock) -> bool {
 
 /// Whether `spec` has exactly the blocks of `want` (any order), `phase` aside: the paper's
 /// velocity-conditioned representations carry the phase with them. `next_touchdown` (either
-/// frame) counts as `contact` (the biped's form of the contact goal).
+/// frame) counts as `contact` (the biped's form of the contact goal), at any horizon.
 pub fn has_blocks(spec: &[GoalBlock], want: &[GoalBlock]) -> bool {
     let strip = |v: &[GoalBlock]| -> Vec<GoalBlock> {
         v.iter()
             .copied()
             .filter(|b| !is_phase(b) || v.len() == 1)
             .map(|b| match b {
-                GoalBlock::NextTouchdown | GoalBlock::NextTouchdownHeading => GoalBlock::Contact,
+                GoalBlock::Contact { .. }
+                | GoalBlock::NextTouchdown
+                | GoalBlock::NextTouchdownHeading => CONTACT,
                 b => b,
             })
             .collect()
@@ -85,14 +89,11 @@ pub fn has_blocks(spec: &[GoalBlock], want: &[GoalBlock]) -> bool {
 /// Con.+Gait teal, and the biped's Vel.+Con. yellow (Fig. 5; palette 4 is green, the polar
 /// plot's commanded reference).
 const PRESET_COLORS: [(&[GoalBlock], usize); 5] = [
-    (&[GoalBlock::Contact], 0),
+    (&[CONTACT], 0),
     (&[GoalBlock::Velocity, GoalBlock::Gait], 1),
-    (
-        &[GoalBlock::Velocity, GoalBlock::Gait, GoalBlock::Contact],
-        2,
-    ),
-    (&[GoalBlock::Contact, GoalBlock::Gait], 3),
-    (&[GoalBlock::Velocity, GoalBlock::Contact], 5),
+    (&[GoalBlock::Velocity, GoalBlock::Gait, CONTACT], 2),
+    (&[CONTACT, GoalBlock::Gait], 3),
+    (&[GoalBlock::Velocity, CONTACT], 5),
 ];
 
 /// Styles of every configured policy plus the expert, in display order (expert first, then
@@ -206,11 +207,16 @@ impl PolicyCatalog {
 mod tests {
     use super::*;
 
-    fn spec(blocks: &[GoalBlock], k: u32) -> GoalSpec {
-        GoalSpec {
-            blocks: blocks.to_vec(),
-            contact_horizon: k,
-        }
+    /// A goal of `blocks` whose contact block has `k` switches.
+    fn spec(blocks: &[GoalBlock], k: usize) -> GoalSpec {
+        let blocks = blocks
+            .iter()
+            .map(|b| match b {
+                GoalBlock::Contact { .. } => GoalBlock::Contact { horizon: k },
+                b => *b,
+            })
+            .collect();
+        GoalSpec { blocks }
     }
 
     #[test]
@@ -219,10 +225,10 @@ mod tests {
         let goals = BTreeMap::from([
             (
                 "vel_gait_con".to_string(),
-                spec(&[Velocity, Gait, Contact], 1),
+                spec(&[Velocity, Gait, CONTACT], 1),
             ),
-            ("con".to_string(), spec(&[Contact], 1)),
-            ("con_k2".to_string(), spec(&[Contact], 2)),
+            ("con".to_string(), spec(&[CONTACT], 1)),
+            ("con_k2".to_string(), spec(&[CONTACT], 2)),
             ("wide".to_string(), spec(&[Velocity, Gait], 1)),
         ]);
         let c = PolicyCatalog::new(&goals);
@@ -250,9 +256,9 @@ mod tests {
             c.ordered(["wide", "zzz", "expert", "con"]),
             vec!["expert", "con", "wide", "zzz"]
         );
-        assert_eq!(c.find_by_blocks(&[Contact], "con").unwrap().name, "con");
+        assert_eq!(c.find_by_blocks(&[CONTACT], "con").unwrap().name, "con");
         assert_eq!(
-            c.find_by_blocks(&[Contact, Gait, Velocity], "x")
+            c.find_by_blocks(&[CONTACT, Gait, Velocity], "x")
                 .unwrap()
                 .name,
             "vel_gait_con"
@@ -264,14 +270,14 @@ mod tests {
     fn extra_policies_get_green_last() {
         use GoalBlock::*;
         let goals = BTreeMap::from([
-            ("con".to_string(), spec(&[Contact], 1)),
+            ("con".to_string(), spec(&[CONTACT], 1)),
             ("vel_gait".to_string(), spec(&[Velocity, Gait, Phase], 1)),
             (
                 "vel_gait_con".to_string(),
-                spec(&[Velocity, Gait, Phase, Contact], 1),
+                spec(&[Velocity, Gait, Phase, CONTACT], 1),
             ),
-            ("con_gait".to_string(), spec(&[Contact, Gait], 1)),
-            ("con_k2".to_string(), spec(&[Contact], 2)),
+            ("con_gait".to_string(), spec(&[CONTACT, Gait], 1)),
+            ("con_k2".to_string(), spec(&[CONTACT], 2)),
         ]);
         let c = PolicyCatalog::new(&goals);
         // Palette 0-3 are taken by the presets; green (4) is the polar plot's reference.
@@ -302,6 +308,6 @@ mod tests {
             (s("vel_con").label.as_str(), s("vel_con").color),
             ("Vel.+Con.", 5)
         );
-        assert_eq!(c.find_by_blocks(&[Contact], "con").unwrap().name, "con");
+        assert_eq!(c.find_by_blocks(&[CONTACT], "con").unwrap().name, "con");
     }
 }

@@ -2,17 +2,11 @@
 //! ε with 95 % intervals over episodes and seeds (see [`super::bootstrap`]).
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
-
-use polars::prelude::{
-    BooleanChunked, DataFrame, Float64Chunked, IntoColumn, NewChunkedArray, PlSmallStr,
-    StringChunked, UInt32Chunked,
-};
+use std::path::Path;
 
 use super::bootstrap::{mean, mean_intervals, median};
-use super::columns::write_parquet_and_csv;
-use super::episodes::Episode;
 use super::error::ReportError;
+use crate::stages::table::{Episode, Table, Values};
 
 /// The `gait` value of rows pooled over all gaits.
 pub const ALL_GAITS: &str = "all";
@@ -117,46 +111,37 @@ fn summary_row((grid, policy, gait, in_distribution): GroupKey, eps: &[&Episode]
     }
 }
 
-/// The summary as a DataFrame (columns in [`SummaryRow`] field order).
-pub fn summary_frame(rows: &[SummaryRow]) -> Result<DataFrame, ReportError> {
-    let s = |name: &str, f: fn(&SummaryRow) -> &str| {
-        StringChunked::from_iter_values(PlSmallStr::from(name), rows.iter().map(f)).into_column()
-    };
-    let f = |name: &str, f: fn(&SummaryRow) -> f64| {
-        Float64Chunked::from_vec(PlSmallStr::from(name), rows.iter().map(f).collect()).into_column()
-    };
-    let u = |name: &str, f: fn(&SummaryRow) -> u32| {
-        UInt32Chunked::from_vec(PlSmallStr::from(name), rows.iter().map(f).collect()).into_column()
-    };
-    let dist: Vec<bool> = rows.iter().map(|r| r.in_distribution).collect();
-    let columns = vec![
-        s("grid", |r| &r.grid),
-        s("policy", |r| &r.policy),
-        s("gait", |r| &r.gait),
-        BooleanChunked::from_slice("in_distribution".into(), &dist).into_column(),
-        u("n_episodes", |r| r.n_episodes),
-        u("n_seeds", |r| r.n_seeds),
-        f("survival_rate", |r| r.survival_rate),
-        f("survival_lo", |r| r.survival_lo),
-        f("survival_hi", |r| r.survival_hi),
-        f("t_surv_mean", |r| r.t_surv_mean),
-        f("t_surv_median", |r| r.t_surv_median),
-        f("t_surv_lo", |r| r.t_surv_lo),
-        f("t_surv_hi", |r| r.t_surv_hi),
-        f("t_max", |r| r.t_max),
-        f("error_mean", |r| r.error_mean),
-        f("error_median", |r| r.error_median),
-        f("error_lo", |r| r.error_lo),
-        f("error_hi", |r| r.error_hi),
-    ];
-    DataFrame::new(rows.len(), columns).map_err(|e| ReportError::Table {
-        path: PathBuf::from("summary"),
-        message: e.to_string(),
-    })
+/// The summary as a table (columns in [`SummaryRow`] field order).
+pub fn summary_table(rows: &[SummaryRow]) -> Table {
+    let s =
+        |f: fn(&SummaryRow) -> &str| Values::Str(rows.iter().map(|r| f(r).to_string()).collect());
+    let f = |f: fn(&SummaryRow) -> f64| Values::F64(rows.iter().map(f).collect());
+    let u = |f: fn(&SummaryRow) -> u32| Values::U32(rows.iter().map(f).collect());
+    Table::new()
+        .column("grid", s(|r| &r.grid))
+        .column("policy", s(|r| &r.policy))
+        .column("gait", s(|r| &r.gait))
+        .column(
+            "in_distribution",
+            Values::Bool(rows.iter().map(|r| r.in_distribution).collect()),
+        )
+        .column("n_episodes", u(|r| r.n_episodes))
+        .column("n_seeds", u(|r| r.n_seeds))
+        .column("survival_rate", f(|r| r.survival_rate))
+        .column("survival_lo", f(|r| r.survival_lo))
+        .column("survival_hi", f(|r| r.survival_hi))
+        .column("t_surv_mean", f(|r| r.t_surv_mean))
+        .column("t_surv_median", f(|r| r.t_surv_median))
+        .column("t_surv_lo", f(|r| r.t_surv_lo))
+        .column("t_surv_hi", f(|r| r.t_surv_hi))
+        .column("t_max", f(|r| r.t_max))
+        .column("error_mean", f(|r| r.error_mean))
+        .column("error_median", f(|r| r.error_median))
+        .column("error_lo", f(|r| r.error_lo))
+        .column("error_hi", f(|r| r.error_hi))
 }
 
 /// Writes `stem.parquet` and `stem.csv`.
 pub fn write_summary(rows: &[SummaryRow], stem: &Path) -> Result<(), ReportError> {
-    let mut frame = summary_frame(rows)?;
-    write_parquet_and_csv(&mut frame, stem)
+    Ok(summary_table(rows).write(stem)?)
 }

@@ -1,15 +1,14 @@
-//! The train stage's outputs the report reads: `train.json` (policy, seed) and `curve.parquet`
+//! The train stage's outputs the report reads: `train.json` (its [`TrainRecord`]) and `curve.parquet`
 //! (loss per epoch).
 
 use std::path::{Path, PathBuf};
 
-use super::columns::Table;
 use super::error::ReportError;
+use crate::stages::table::Table;
+use crate::stages::train_record::TrainRecord;
 
 /// File name of the loss curve inside a train output folder.
 pub const CURVE_FILE: &str = "curve.parquet";
-/// File name of the run description inside a train output folder.
-pub const TRAIN_JSON: &str = "train.json";
 
 /// One epoch of a training run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -31,8 +30,8 @@ pub struct TrainingRun {
     pub seed: u64,
     /// DAgger round (0: behaviour cloning).
     pub round: u32,
-    /// Expert-labelled rows it was trained on (`train.json` `rows`; absent in old outputs).
-    pub rows: Option<u64>,
+    /// Expert-labelled rows it was trained on.
+    pub rows: u64,
     /// One entry per epoch, in file order.
     pub epochs: Vec<EpochLoss>,
 }
@@ -46,38 +45,7 @@ impl TrainingRun {
 
 /// Reads one train output folder.
 pub fn load_training_run(dir: &Path) -> Result<TrainingRun, ReportError> {
-    let json = dir.join(TRAIN_JSON);
-    let text = std::fs::read_to_string(&json).map_err(|source| ReportError::Io {
-        path: json.clone(),
-        source,
-    })?;
-    let bad = |message: String| ReportError::Json {
-        path: json.clone(),
-        message,
-    };
-    let v: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| bad(format!("not valid JSON: {e}")))?;
-    let policy = v
-        .get("policy")
-        .and_then(|p| p.as_str())
-        .ok_or_else(|| bad("expected a string key `policy`".to_string()))?
-        .to_string();
-    let seed = v
-        .get("seed")
-        .and_then(|s| s.as_u64())
-        .ok_or_else(|| bad("expected an unsigned integer key `seed`".to_string()))?;
-    let round = match v.get("round") {
-        None => 0,
-        Some(r) => r
-            .as_u64()
-            .and_then(|r| u32::try_from(r).ok())
-            .ok_or_else(|| {
-                bad(format!(
-                    "expected `round` to be a small unsigned integer, got {r}"
-                ))
-            })?,
-    };
-    let rows = v.get("rows").and_then(|r| r.as_u64());
+    let record = TrainRecord::read(dir)?;
     let path = dir.join(CURVE_FILE);
     let t = Table::read_parquet(&path)?;
     let epoch = t.floats("epoch")?;
@@ -91,10 +59,10 @@ pub fn load_training_run(dir: &Path) -> Result<TrainingRun, ReportError> {
         })
         .collect();
     Ok(TrainingRun {
-        policy,
-        seed,
-        round,
-        rows,
+        policy: record.policy,
+        seed: record.seed,
+        round: record.round,
+        rows: record.rows,
         epochs,
     })
 }
