@@ -171,7 +171,7 @@ pub fn episode(args: &EpisodeArgs, out: &mut dyn Write) -> Result<(), CliError> 
         "message": outcome.message,
         "commanded_velocity": [args.vx, args.vy, args.yaw_rate],
         "mean_velocity": outcome.mean_velocity,
-        "velocity_error": ((outcome.mean_velocity[0] - args.vx).powi(2) + (outcome.mean_velocity[1] - args.vy).powi(2)).sqrt(),
+        "velocity_error": outcome.velocity_error([args.vx, args.vy]),
         "base_height": outcome.base_height,
         "base_height_drift": outcome.base_height_drift,
         "max_foot_slip": outcome.max_foot_slip,

@@ -88,6 +88,13 @@ impl EpisodeOutcome {
     pub fn survived(&self) -> bool {
         self.termination.is_none()
     }
+
+    /// ‖v̄ − v_cmd‖ over world (x, y): the one velocity-tracking error of an episode (the eval
+    /// stage's ε compares against the expert's v̄ instead, `eval::metrics::scaled_error`).
+    pub fn velocity_error(&self, command: [f64; 2]) -> f64 {
+        let [mx, my] = self.mean_velocity;
+        (mx - command[0]).hypot(my - command[1])
+    }
 }
 
 /// Runs `controller` on `sim` from its current state for `options.seconds`.

@@ -27,7 +27,7 @@ pub struct GridRow {
     pub survived: bool,
     /// Mean forward velocity over the survived time, m/s.
     pub mean_vx: f64,
-    /// |mean vx − command|, m/s.
+    /// ‖(mean vx, mean vy) − (command, 0)‖, m/s (lateral drift counts).
     pub velocity_error: f64,
     /// Why it ended early, if it did.
     pub termination: Option<String>,
@@ -91,7 +91,7 @@ pub fn run_grid(
                 survived_s: out.survived_s,
                 survived: out.survived(),
                 mean_vx: out.mean_velocity[0],
-                velocity_error: (out.mean_velocity[0] - vx).abs(),
+                velocity_error: out.velocity_error([vx, 0.0]),
                 termination: out.termination.map(|r| r.as_str().to_string()),
             })
         })

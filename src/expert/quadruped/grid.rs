@@ -9,7 +9,7 @@ use rayon::prelude::*;
 
 use crate::gait::Gait;
 use crate::robot::RobotDescription;
-use crate::sim::{run_episode, EpisodeOptions, Push, SimOptions, Simulator};
+use crate::sim::{run_episode, EpisodeOptions, Push, SimOptions, Simulator, TerminationLimits};
 
 use super::controller::{ExpertConfig, ExpertError, QuadrupedMpcExpert};
 use super::foothold::VelocityCommand;
@@ -81,17 +81,18 @@ pub fn run_expert_episode(
     let opts = EpisodeOptions {
         seconds: ep.seconds,
         control_dt: desc.control_dt,
+        // The robot's own limits, as the eval stage judges the expert (Go2's equal the defaults).
+        limits: TerminationLimits::from_description(desc),
         ..EpisodeOptions::default()
     };
     let out = run_episode(&mut sim, &mut expert, &opts)?;
-    let [mx, my] = out.mean_velocity;
     Ok(ExpertEpisodeResult {
         cmd: ep.cmd,
         survived_s: out.survived_s,
         survived: out.survived(),
         termination: out.termination.map(|r| r.as_str().to_string()),
         mean_velocity: out.mean_velocity,
-        velocity_error: ((mx - ep.cmd.vx).powi(2) + (my - ep.cmd.vy).powi(2)).sqrt(),
+        velocity_error: out.velocity_error([ep.cmd.vx, ep.cmd.vy]),
         mpc: expert.mpc_stats(),
         wall_s: start.elapsed().as_secs_f64(),
     })
