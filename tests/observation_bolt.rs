@@ -134,7 +134,7 @@ fn online_equals_row(
     };
     let cmd = [0.3, 0.0, 0.0];
     let switch = [(0.4, "run".to_string())];
-    let k = GoalBlock::contact_horizon(&blocks);
+    let k = GoalBlock::switches_read(&blocks);
     let mut expert = build_expert(&desc, &section, "walk", cmd, k).unwrap();
     expert.request_gait(switch[0].0, &switch[0].1).unwrap();
     let planner = GoalPlanner::build(&desc, &section, "walk", cmd, k).unwrap();

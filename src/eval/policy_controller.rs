@@ -85,7 +85,7 @@ impl PolicyController {
                 .request_switch(*t, g, nf)
                 .map_err(PolicyControllerError::Gait)?;
         }
-        let contact_k = GoalBlock::contact_horizon(&blocks);
+        let contact_k = GoalBlock::switches_read(&blocks);
         let layout = schema.state_layout();
         let n_state = state_width(layout, schema.n_joints(), nf);
         let width = policy.input_width();

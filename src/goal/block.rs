@@ -53,6 +53,17 @@ pub struct Feature {
 }
 
 impl GoalBlock {
+    /// Block names as written in `[goals]`, in declaration order.
+    pub const NAMES: &'static [&'static str] = &[
+        "contact",
+        "velocity",
+        "gait",
+        "phase",
+        "phase_cycle",
+        "next_touchdown",
+        "next_touchdown_heading",
+    ];
+
     /// Parses a block name as written in `[goals]` (`contact`, `velocity`, `gait`, `phase`,
     /// `phase_cycle`, `next_touchdown`, `next_touchdown_heading`).
     pub fn parse(name: &str, contact_horizon: usize) -> Option<Self> {
@@ -71,7 +82,7 @@ impl GoalBlock {
     }
 
     /// Contact switches per foot that `blocks` read (0 when none reads the plan).
-    pub fn contact_horizon(blocks: &[GoalBlock]) -> usize {
+    pub fn switches_read(blocks: &[GoalBlock]) -> usize {
         blocks
             .iter()
             .map(|b| match b {

@@ -200,10 +200,7 @@ mod tests {
             ]
         );
         assert_eq!(block_width(&block, 2, 1), 4);
-        assert_eq!(
-            GoalBlock::contact_horizon(&[block]),
-            NEXT_TOUCHDOWN_SWITCHES
-        );
+        assert_eq!(GoalBlock::switches_read(&[block]), NEXT_TOUCHDOWN_SWITCHES);
         assert_eq!(GoalBlock::parse("next_touchdown", 1), Some(block));
         // Written after a phase block, at its offset; base x maps to world y under +90° yaw.
         let mut out = [9.0; 5];

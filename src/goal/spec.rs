@@ -67,7 +67,8 @@ pub struct GoalSpec {
 }
 
 impl GoalSpec {
-    /// Upcoming switches per foot in the `contact` block (1 when there is none, as in TOML).
+    /// Upcoming switches per foot in the `contact` block (1 when there is none, as in TOML);
+    /// the switches the planner must publish are [`GoalBlock::switches_read`].
     pub fn contact_horizon(&self) -> usize {
         self.blocks
             .iter()
@@ -86,17 +87,6 @@ impl GoalSpec {
 
 const DEFAULT_CONTACT_HORIZON: usize = 1;
 
-/// Block names in TOML order, for `unknown variant` errors.
-const BLOCK_NAMES: &[&str] = &[
-    "contact",
-    "velocity",
-    "gait",
-    "phase",
-    "phase_cycle",
-    "next_touchdown",
-    "next_touchdown_heading",
-];
-
 /// One block name in a table's `blocks`, resolved once the horizon is known.
 struct BlockName(String);
 
@@ -104,7 +94,7 @@ impl<'de> Deserialize<'de> for BlockName {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         let name = String::deserialize(d)?;
         if GoalBlock::parse(&name, DEFAULT_CONTACT_HORIZON).is_none() {
-            return Err(de::Error::unknown_variant(&name, BLOCK_NAMES));
+            return Err(de::Error::unknown_variant(&name, GoalBlock::NAMES));
         }
         Ok(BlockName(name))
     }
@@ -130,7 +120,9 @@ impl GoalTable {
         let blocks = self
             .blocks
             .iter()
-            .map(|b| GoalBlock::parse(&b.0, k).ok_or_else(|| E::unknown_variant(&b.0, BLOCK_NAMES)))
+            .map(|b| {
+                GoalBlock::parse(&b.0, k).ok_or_else(|| E::unknown_variant(&b.0, GoalBlock::NAMES))
+            })
             .collect::<Result<_, E>>()?;
         Ok(GoalSpec { blocks })
     }
@@ -199,6 +191,14 @@ mod tests {
         for spec in [preset, k3, parse(r#""vel_gait""#).unwrap()] {
             let text = serde_json::to_string(&spec).unwrap();
             assert_eq!(parse(&text).unwrap(), spec, "{text}");
+        }
+    }
+
+    #[test]
+    fn every_block_name_parses_and_names_itself() {
+        for name in GoalBlock::NAMES {
+            let b = GoalBlock::parse(name, 2).unwrap();
+            assert_eq!(b.name(), *name);
         }
     }
 

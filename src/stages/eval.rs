@@ -190,7 +190,7 @@ pub fn policy_controller(
 ) -> Result<(PolicyController, Actuation), String> {
     let cmd = start.command;
     // The planner publishes at least one switch per foot (the contact flags need it).
-    let k = crate::goal::GoalBlock::contact_horizon(blocks).max(1);
+    let k = crate::goal::GoalBlock::switches_read(blocks).max(1);
     let planner =
         GoalPlanner::build(desc, expert, start.gait, cmd, k).map_err(|e| e.to_string())?;
     let schema = dataset_schema(desc, gaits, blocks).map_err(|e| e.to_string())?;

@@ -160,7 +160,7 @@ pub struct QuadrupedMpcExpert {
     reference: Vec<SrbState>,
     knot_feet: Vec<Vector3<f64>>,
     solve_times: SolveTimes,
-    /// Inertia updates the solver refused (counted with the failed solves).
+    /// Inertia updates the solver refused (added to the failed solves in [`Self::mpc_stats`]).
     failures: usize,
     started: bool,
 }
@@ -371,7 +371,7 @@ impl QuadrupedMpcExpert {
             Ok(sol) => {
                 self.forces.copy_from_slice(&sol.forces);
                 self.t_plan = t;
-                self.solve_times.record(sol.solve_time, true);
+                self.solve_times.record(started.elapsed(), true);
             }
             Err(_) => self.solve_times.record(started.elapsed(), false),
         }

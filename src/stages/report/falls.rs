@@ -6,7 +6,7 @@
 use std::collections::BTreeMap;
 
 use super::bootstrap::mean_intervals;
-use crate::stages::table::Episode;
+use crate::stages::table::{Episode, SURVIVAL_TOL};
 
 /// The short horizon reported beside T_max: reactive_planners_ccbc evaluates 2 s episodes.
 pub const SHORT_HORIZON_S: f64 = 2.0;
@@ -43,7 +43,7 @@ pub fn falls(episodes: &[Episode]) -> Vec<FallRow> {
             let mut by_seed: BTreeMap<u64, Vec<[f64; 2]>> = BTreeMap::new();
             let mut reasons = BTreeMap::new();
             for e in &eps {
-                let short = e.t_surv >= SHORT_HORIZON_S.min(e.t_max) - 1e-9;
+                let short = e.t_surv >= SHORT_HORIZON_S.min(e.t_max) - SURVIVAL_TOL;
                 let flag = |b: bool| if b { 1.0 } else { 0.0 };
                 by_seed
                     .entry(e.seed)
