@@ -16,7 +16,6 @@ use crate::plot::{
 use crate::robot::{self, RobotDescription};
 use crate::sim::{
     run_episode, Backend, EpisodeOptions, EpisodeOutcome, Push, SimOptions, Simulator,
-    TerminationLimits,
 };
 
 /// Arguments of `gaitlab episode`.
@@ -148,11 +147,9 @@ pub fn episode(args: &EpisodeArgs, out: &mut dyn Write) -> Result<(), CliError> 
         sim.set_state(&q, &nalgebra::DVector::zeros(desc.model.nv()))?;
     }
     let opts = EpisodeOptions {
-        seconds: args.seconds,
-        control_dt: desc.control_dt,
-        limits: TerminationLimits::from_description(&desc),
         record_every: if args.gif.is_some() { 10 } else { 0 },
         grace_s: if args.drop > 0.0 { 1.0 } else { 0.0 },
+        ..EpisodeOptions::for_robot(&desc, args.seconds)
     };
     let outcome = run_episode(&mut sim, controller.as_controller(), &opts)?;
     let gif = match &args.gif {

@@ -35,6 +35,19 @@ pub struct EpisodeOptions {
     pub grace_s: f64,
 }
 
+impl EpisodeOptions {
+    /// `seconds` of control at the robot's own rate, judged by its own termination limits
+    /// (robot.toml): what every episode of a stage, the CLI and the expert grids runs.
+    pub fn for_robot(desc: &crate::robot::RobotDescription, seconds: f64) -> Self {
+        Self {
+            seconds,
+            control_dt: desc.control_dt,
+            limits: TerminationLimits::from_description(desc),
+            ..Self::default()
+        }
+    }
+}
+
 impl Default for EpisodeOptions {
     fn default() -> Self {
         Self {

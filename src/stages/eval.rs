@@ -19,9 +19,7 @@ use crate::goal::GoalSpec;
 use crate::policy::ActionKind;
 use crate::policy::Policy;
 use crate::robot::RobotDescription;
-use crate::sim::{
-    run_episode, Actuation, Controller, EpisodeOptions, Simulator, TerminationLimits,
-};
+use crate::sim::{run_episode, Actuation, Controller, EpisodeOptions, Simulator};
 use crate::stages::code_not_run::code_not_run;
 use crate::stages::sim_options::sim_options;
 
@@ -141,12 +139,7 @@ impl EvalStage {
         let mut sim = Simulator::new(desc.clone(), options).map_err(|e| e.to_string())?;
         sim.set_pushes(spec.pushes.clone())
             .map_err(|e| e.to_string())?;
-        let opts = EpisodeOptions {
-            seconds: spec.seconds,
-            control_dt: desc.control_dt,
-            limits: TerminationLimits::from_description(desc),
-            ..EpisodeOptions::default()
-        };
+        let opts = EpisodeOptions::for_robot(desc, spec.seconds);
         let out = run_episode(&mut sim, controller.as_mut(), &opts).map_err(|e| e.to_string())?;
         Ok(EpisodeResult {
             t_surv: out.survived_s,

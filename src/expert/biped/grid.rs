@@ -10,9 +10,7 @@ use super::controller::{BipedDcmExpert, BipedExpertOptions, GaitCommand};
 use super::error::BipedError;
 use super::gait::BipedGait;
 use crate::robot::RobotDescription;
-use crate::sim::{
-    run_episode, EpisodeOptions, EpisodeOutcome, SimOptions, Simulator, TerminationLimits,
-};
+use crate::sim::{run_episode, EpisodeOptions, EpisodeOutcome, SimOptions, Simulator};
 
 /// One grid cell's result.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -54,12 +52,7 @@ pub fn run_expert_episode(
     let q = desc.nominal_q();
     sim.set_state(&q, &nalgebra::DVector::zeros(desc.model.nv()))?;
     let mut expert = BipedDcmExpert::new(desc, options.clone(), schedule)?;
-    let opts = EpisodeOptions {
-        seconds,
-        control_dt: desc.control_dt,
-        limits: TerminationLimits::from_description(desc),
-        ..Default::default()
-    };
+    let opts = EpisodeOptions::for_robot(desc, seconds);
     Ok(run_episode(&mut sim, &mut expert, &opts)?)
 }
 

@@ -9,7 +9,7 @@ use rayon::prelude::*;
 
 use crate::gait::Gait;
 use crate::robot::RobotDescription;
-use crate::sim::{run_episode, EpisodeOptions, Push, SimOptions, Simulator, TerminationLimits};
+use crate::sim::{run_episode, EpisodeOptions, Push, SimOptions, Simulator};
 
 use super::controller::{ExpertConfig, ExpertError, QuadrupedMpcExpert};
 use super::foothold::VelocityCommand;
@@ -78,13 +78,8 @@ pub fn run_expert_episode(
     for (t, g) in &ep.switches {
         expert.schedule_switch(*t, g.clone())?;
     }
-    let opts = EpisodeOptions {
-        seconds: ep.seconds,
-        control_dt: desc.control_dt,
-        // The robot's own limits, as the eval stage judges the expert (Go2's equal the defaults).
-        limits: TerminationLimits::from_description(desc),
-        ..EpisodeOptions::default()
-    };
+    // The robot's own limits, as the eval stage judges the expert (Go2's equal the defaults).
+    let opts = EpisodeOptions::for_robot(desc, ep.seconds);
     let out = run_episode(&mut sim, &mut expert, &opts)?;
     Ok(ExpertEpisodeResult {
         cmd: ep.cmd,

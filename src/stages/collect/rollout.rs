@@ -12,7 +12,7 @@ use crate::config::schema::{ExpertSection, RolloutSection, SimSection};
 use crate::dataset::{DatasetSchema, DatasetWriter};
 use crate::expert::{build_expert, ExpertSnapshot};
 use crate::robot::{ContactPerturbation, GroupValues, PerturbationOptions, RobotDescription};
-use crate::sim::{run_episode, EpisodeOptions, Push, Simulator, TerminationLimits};
+use crate::sim::{run_episode, EpisodeOptions, Push, Simulator};
 use crate::stages::sim_options::sim_options;
 
 use super::action_noise::TorqueNoise;
@@ -223,12 +223,7 @@ fn run_one(
     } else {
         None
     });
-    let opts = EpisodeOptions {
-        seconds: t_end - t0,
-        control_dt: desc.control_dt,
-        limits: TerminationLimits::from_description(desc),
-        ..EpisodeOptions::default()
-    };
+    let opts = EpisodeOptions::for_robot(desc, t_end - t0);
     let out = run_episode(&mut sim, &mut recorder, &opts).map_err(|e| e.to_string())?;
     if let Some(e) = recorder.error.take() {
         return Err(e);

@@ -26,7 +26,7 @@ use crate::goal::GoalSpec;
 use crate::policy::ActionKind;
 use crate::policy::Policy;
 use crate::robot::RobotDescription;
-use crate::sim::{run_episode, EpisodeOptions, Simulator, TerminationLimits};
+use crate::sim::{run_episode, EpisodeOptions, Simulator};
 use crate::stages::code_not_run::code_not_run;
 use crate::stages::sim_options::sim_options;
 
@@ -191,12 +191,7 @@ impl DaggerStage {
             );
             sim.set_pushes(pushes).map_err(|e| e.to_string())?;
         }
-        let opts = EpisodeOptions {
-            seconds: self.episode_s,
-            control_dt: desc.control_dt,
-            limits: TerminationLimits::from_description(desc),
-            ..EpisodeOptions::default()
-        };
+        let opts = EpisodeOptions::for_robot(desc, self.episode_s);
         let out = run_episode(&mut sim, &mut driver, &opts).map_err(|e| e.to_string())?;
         if let Some(e) = driver.recorder.error.take() {
             return Err(e);
