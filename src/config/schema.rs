@@ -287,6 +287,13 @@ pub struct RolloutSection {
     /// Gait name -> sampling weight (default `{ trot = 1.0, jump = 1.0 }`).
     #[serde(default = "default_gaits")]
     pub gaits: BTreeMap<String, f64>,
+    /// Probability that a segment after the first keeps the previous segment's (vx, vy) and
+    /// resamples only its duration and gait (default 0: every segment draws its own velocity).
+    /// Each segment's velocity stays uniform over the ranges; what changes is how many gait
+    /// switches happen at a held speed, as a switching evaluation commands them, rather than
+    /// together with a velocity change.
+    #[serde(default)]
+    pub hold_velocity: f64,
     /// Contact-consistent perturbed states sampled from each nominal state (default 1).
     #[serde(default = "default_perturbations")]
     pub perturbations_per_state: u32,
@@ -346,6 +353,7 @@ impl Default for RolloutSection {
             vy: default_vy(),
             duration: default_duration(),
             gaits: default_gaits(),
+            hold_velocity: 0.0,
             perturbations_per_state: default_perturbations(),
             perturb_every_s: default_perturb_every(),
             sigma: PerturbationSigma::default(),

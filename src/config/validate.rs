@@ -323,6 +323,12 @@ impl Validate for RolloutSection {
         c.range("vy", self.vy);
         c.range("duration", self.duration);
         c.check(
+            (0.0..=1.0).contains(&self.hold_velocity),
+            "hold_velocity",
+            "a probability in [0, 1]",
+            self.hold_velocity,
+        );
+        c.check(
             self.duration[0] > 0.0,
             "duration",
             "durations > 0 s",

@@ -426,9 +426,11 @@ fn execute_inner(shared: &Shared<'_>, node: &Node, force: bool) -> Result<Outcom
             }
         })
         .collect();
+    let draw_key = node.preimage.draw_key();
     let ctx = StageContext {
         instance: node.id(),
         key,
+        draw_key: &draw_key,
         seed: node.instance.seed,
         experiment: shared.experiment,
         upstream,

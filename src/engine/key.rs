@@ -45,6 +45,22 @@ impl KeyPreimage {
         write_canonical(&v, &mut text);
         blake3::hash(text.as_bytes()).to_hex()[..32].to_string()
     }
+
+    /// The key random draws are seeded from: stage, version, params and seed, without the
+    /// code, dependency, toolchain and upstream parts of the key. A change that rekeys a stage
+    /// but keeps its behaviour (a refactor, a dependency bump that changes nothing) then redraws
+    /// nothing, so its rerun reproduces the cached numbers exactly and a difference is a real one.
+    pub fn draw_key(&self) -> String {
+        let v = serde_json::json!({
+            "stage": self.stage,
+            "version": self.version,
+            "params": self.params,
+            "seed": self.seed,
+        });
+        let mut text = String::new();
+        write_canonical(&v, &mut text);
+        blake3::hash(text.as_bytes()).to_hex()[..32].to_string()
+    }
 }
 
 /// blake3 (hex) of a file's bytes. Stages whose outputs depend on files outside the configuration
@@ -122,5 +138,25 @@ mod tests {
         d.seed = Some(1);
         assert_ne!(a.key(), d.key());
         assert_eq!(a.key().len(), 32);
+    }
+
+    #[test]
+    fn draw_key_ignores_code_and_upstream_but_not_params_or_seed() {
+        let a = pre(json!({"a": 1}));
+        let mut code = a.clone();
+        code.code.insert("stages/train.rs".into(), "f00".into());
+        code.dependencies.insert("rapier3d".into(), "0.36.1".into());
+        code.toolchain = "rustc 1.90".into();
+        code.upstream.push(UpstreamKey {
+            stage: "collect".into(),
+            key: "k".into(),
+        });
+        assert_ne!(a.key(), code.key());
+        assert_eq!(a.draw_key(), code.draw_key());
+        let mut seed = a.clone();
+        seed.seed = Some(7);
+        assert_ne!(a.draw_key(), seed.draw_key());
+        assert_ne!(a.draw_key(), pre(json!({"a": 2})).draw_key());
+        assert_ne!(a.draw_key(), a.key());
     }
 }

@@ -139,6 +139,9 @@ pub struct StageContext<'a> {
     pub instance: &'a str,
     /// This instance's key.
     pub key: &'a str,
+    /// What random draws are seeded from (`KeyPreimage::draw_key`): the key less code,
+    /// dependencies, toolchain and upstream, so a refactor reproduces the same draws.
+    pub draw_key: &'a str,
     /// Seed, if any.
     pub seed: Option<u64>,
     /// Experiment name.

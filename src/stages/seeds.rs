@@ -1,7 +1,8 @@
-//! Deterministic per-item seeds: a function of (stage key, item index), never of thread count
-//! or scheduling, so parallel stages give bit-identical outputs at any `--jobs`.
+//! Deterministic per-item seeds: a function of (stage draw key, item index), never of thread
+//! count or scheduling, so parallel stages give bit-identical outputs at any `--jobs`.
 
-/// A 64-bit seed for item `index` of the stage instance keyed `key`.
+/// A 64-bit seed for item `index` of the stage instance whose draw key is `key`
+/// (`StageContext::draw_key`).
 pub fn item_seed(key: &str, index: u64) -> u64 {
     let mut h = blake3::Hasher::new();
     h.update(b"gaitlab-item-seed");

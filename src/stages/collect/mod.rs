@@ -169,7 +169,7 @@ impl Stage for CollectStage {
         let bar = ctx.progress(n as u64, "rollouts");
         let start = std::time::Instant::now();
         let run = |i: u32| {
-            let r = run_rollout(&rctx, i, super::seeds::item_seed(ctx.key, i as u64));
+            let r = run_rollout(&rctx, i, super::seeds::item_seed(ctx.draw_key, i as u64));
             bar.inc(1);
             r
         };

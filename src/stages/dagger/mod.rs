@@ -254,7 +254,7 @@ impl Stage for DaggerStage {
         let episodes: Vec<Result<RoundEpisode, String>> = (0..self.episodes)
             .into_par_iter()
             .map(|i| {
-                let seed = super::seeds::item_seed(ctx.key, i as u64);
+                let seed = super::seeds::item_seed(ctx.draw_key, i as u64);
                 let r = self.run_round_episode(&desc, &schema, &policy, i, seed);
                 bar.inc(1);
                 r
