@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use gaitlab::config::{load, ConfigError};
+use gaitlab::policy::KeepWeights;
 
 struct Case {
     dir: tempfile::TempDir,
@@ -451,4 +452,103 @@ fn unknown_physics_backend_names_the_choices() {
     let (_, t) = c.error(&f, &[]);
     assert_points_at(&t, "a.toml", 4, "backend = \"mujoco\"");
     assert!(t.contains("rapier") && t.contains("native"), "{t}");
+}
+
+#[test]
+fn keep_weights_takes_a_choice_or_an_ema_decay_and_names_bad_ones() {
+    let c = Case::new();
+    for (text, keep) in [
+        ("\"last\"", KeepWeights::Last),
+        ("\"best_validation\"", KeepWeights::BestValidation),
+        ("{ ema = 0.999 }", KeepWeights::Ema(0.999)),
+    ] {
+        let f = c.file(
+            "ok.toml",
+            &format!("{HEAD}[train]\nkeep_weights = {text}\n"),
+        );
+        let r = load(&f, &[]).unwrap();
+        assert_eq!(r.config.train.keep_weights, keep, "{text}");
+    }
+    let f = c.file(
+        "a.toml",
+        &format!("{HEAD}[train]\nkeep_weights = {{ ema = 1.5 }}\n"),
+    );
+    let (_, t) = c.error(&f, &[]);
+    assert!(
+        t.contains("invalid value for `train.keep_weights`") && t.contains("found 1.5"),
+        "{t}"
+    );
+    assert_points_at(&t, "a.toml", 4, "keep_weights = { ema = 1.5 }");
+
+    let f = c.file(
+        "b.toml",
+        &format!("{HEAD}[train]\nkeep_weights = \"best\"\n"),
+    );
+    let (_, t) = c.error(&f, &[]);
+    assert!(t.contains("`train.keep_weights`"), "{t}");
+    assert!(t.contains("best_validation"), "names the choices:\n{t}");
+    assert_points_at(&t, "b.toml", 4, "keep_weights = \"best\"");
+
+    // Near misses name the accepted forms.
+    for (name, text, needle) in [
+        ("f.toml", "\"ema\"", "keep_weights = { ema = 0.999 }"),
+        (
+            "g.toml",
+            "{ ema = 0.9, decay = 0.1 }",
+            "unexpected key `decay`",
+        ),
+        ("h.toml", "{ best = 0.9 }", "unexpected key `best`"),
+        ("i.toml", "{}", "an empty table"),
+    ] {
+        let f = c.file(name, &format!("{HEAD}[train]\nkeep_weights = {text}\n"));
+        let (_, t) = c.error(&f, &[]);
+        assert!(
+            t.contains("`train.keep_weights`") && t.contains(needle),
+            "{text}:\n{t}"
+        );
+        assert_points_at(&t, name, 4, &format!("keep_weights = {text}"));
+    }
+
+    let f = c.file(
+        "c.toml",
+        &format!("{HEAD}[train]\nval_fraction = 0.0\nkeep_weights = \"best_validation\"\n"),
+    );
+    let (_, t) = c.error(&f, &[]);
+    assert!(
+        t.contains("val_fraction > 0") && t.contains("found val_fraction = 0"),
+        "{t}"
+    );
+    assert_points_at(&t, "c.toml", 5, "keep_weights = \"best_validation\"");
+
+    // `--set` replaces either form with the other.
+    let ema = c.file(
+        "d.toml",
+        &format!("{HEAD}[train]\nkeep_weights = {{ ema = 0.99 }}\n"),
+    );
+    let best = c.file(
+        "e.toml",
+        &format!("{HEAD}[train]\nkeep_weights = \"best_validation\"\n"),
+    );
+    for (base, set, keep) in [
+        (
+            &ema,
+            "train.keep_weights=best_validation",
+            KeepWeights::BestValidation,
+        ),
+        (&ema, "train.keep_weights=last", KeepWeights::Last),
+        (
+            &best,
+            "train.keep_weights={ema=0.999}",
+            KeepWeights::Ema(0.999),
+        ),
+        (&ema, "train.keep_weights.ema=0.9", KeepWeights::Ema(0.9)),
+    ] {
+        let r = load(base, &[set.to_string()]).unwrap_or_else(|e| panic!("{set}: {e}"));
+        assert_eq!(r.config.train.keep_weights, keep, "{set}");
+    }
+    let (_, t) = c.error(&best, &["train.keep_weights={ema=2.0}"]);
+    assert!(
+        t.contains("`train.keep_weights`") && t.contains("--set"),
+        "{t}"
+    );
 }

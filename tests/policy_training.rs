@@ -1,5 +1,6 @@
 //! Behaviour-cloning training: loss decrease, accuracy on a known smooth map, determinism,
-//! split by rollout, early stopping and input validation.
+//! split by rollout, early stopping, the kept weights (last, best validation, a weight
+//! average) and input validation.
 
 use gaitlab::policy::*;
 use rand::{Rng, SeedableRng};
@@ -197,7 +198,7 @@ fn split_by_rollout_never_puts_a_rollout_on_both_sides() {
 }
 
 #[test]
-fn early_stopping_keeps_the_best_validation_weights() {
+fn best_validation_keeps_the_best_epoch_and_early_stopping_only_stops() {
     // Validation rollouts carry targets unrelated to their inputs: validation stops improving
     // early while training keeps fitting.
     let mut rng = ChaCha8Rng::seed_from_u64(21);
@@ -218,6 +219,7 @@ fn early_stopping_keeps_the_best_validation_weights() {
     };
     let cfg = TrainConfig {
         patience: Some(3),
+        keep_weights: KeepWeights::BestValidation,
         batch_size: 16,
         learning_rate: 1e-2,
         validation_fraction: 0.3,
@@ -237,19 +239,82 @@ fn early_stopping_keeps_the_best_validation_weights() {
         .fold(f64::INFINITY, f64::min);
     assert_eq!(best_loss, curve_min);
     // The returned weights are the best epoch's: recompute its L1 validation loss.
-    let mut policy = Policy::new(&out.checkpoint);
-    let tn = &out.checkpoint.target_normaliser;
-    let mut u = [0.0];
-    let mut sum = 0.0;
-    for &r in &out.split.val_rows {
-        policy.act(data.input_row(r), &mut u);
-        sum += (tn.normalise_one(0, u[0]) - tn.normalise_one(0, data.target_row(r)[0])).abs();
-    }
-    let recomputed = sum / out.split.val_rows.len() as f64;
+    let recomputed = val_loss_through_policy(&out, &data);
     assert!(
         (recomputed - best_loss).abs() < 1e-4,
         "{recomputed} vs {best_loss}"
     );
+    assert_eq!(meta.kept_val_loss, Some(best_loss));
+
+    // Early stopping alone decides when to stop, not which weights are kept: with `Last` the
+    // weights are the stopping epoch's, worse than the best.
+    let last = train(
+        &data,
+        &input,
+        &output,
+        &net,
+        &TrainConfig {
+            keep_weights: KeepWeights::Last,
+            ..cfg.clone()
+        },
+    )
+    .unwrap();
+    let last_val = last.curve.last().unwrap().val_loss.unwrap();
+    assert_eq!(last.checkpoint.metadata.epochs_run, meta.epochs_run);
+    let recomputed = val_loss_through_policy(&last, &data);
+    assert!(
+        (recomputed - last_val).abs() < 1e-4,
+        "{recomputed} vs {last_val}"
+    );
+    assert!(recomputed > best_loss + 1e-3, "{recomputed} vs {best_loss}");
+    assert_eq!(last.checkpoint.metadata.kept_val_loss, Some(last_val));
+
+    // Without early stopping every epoch runs and the best one is still kept (Go2's setting).
+    let all = train(
+        &data,
+        &input,
+        &output,
+        &net,
+        &TrainConfig {
+            patience: None,
+            epochs: meta.epochs_run + 5,
+            ..cfg.clone()
+        },
+    )
+    .unwrap();
+    assert_eq!(all.checkpoint.metadata.epochs_run, meta.epochs_run + 5);
+    let all_best = all.checkpoint.metadata.best_val_loss.unwrap();
+    assert!(
+        (val_loss_through_policy(&all, &data) - all_best).abs() < 1e-4,
+        "the kept weights are the best epoch's"
+    );
+
+    // Keeping the best epoch needs a validation split.
+    let no_val = TrainConfig {
+        validation_fraction: 0.0,
+        patience: None,
+        ..cfg
+    };
+    let err = train(&data, &input, &output, &net, &no_val)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("keep_weights"), "{err}");
+}
+
+/// Mean L1 validation loss in normalised action units, recomputed through the closed-loop policy.
+fn val_loss_through_policy(out: &TrainingOutcome, data: &BcDataset) -> f64 {
+    let mut policy = Policy::new(&out.checkpoint);
+    let tn = &out.checkpoint.target_normaliser;
+    let a = data.action_width();
+    let mut u = vec![0.0; a];
+    let mut sum = 0.0;
+    for &r in &out.split.val_rows {
+        policy.act(data.input_row(r), &mut u);
+        for (j, (p, y)) in u.iter().zip(data.target_row(r)).enumerate() {
+            sum += (tn.normalise_one(j, *p) - tn.normalise_one(j, *y)).abs();
+        }
+    }
+    sum / (a * out.split.val_rows.len()) as f64
 }
 
 #[test]
@@ -445,4 +510,133 @@ fn dropout_is_seeded_regularises_training_only_and_rejects_bad_values() {
         train(&data, &layout, &out, &net, &bad),
         Err(PolicyError::InvalidConfig { ref key, .. }) if key == "train.dropout"
     ));
+}
+
+/// Every parameter, layer after layer.
+fn flat_weights(w: &MlpWeights) -> Vec<f32> {
+    w.layers()
+        .iter()
+        .flat_map(|l| l.weight.iter().chain(&l.bias).copied())
+        .collect()
+}
+
+/// Every parameter of a trained policy.
+fn flat(o: &TrainingOutcome) -> Vec<f32> {
+    flat_weights(&o.checkpoint.weights)
+}
+
+/// The largest parameter-wise gap between two weight vectors.
+fn max_gap(a: &[f32], b: &[f32]) -> f32 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f32::max)
+}
+
+/// The kept average is the textbook recursion over the optimiser's iterates,
+/// `a ← d_k·a + (1 − d_k)·w_{k+1}` from `a = w₀` with the warm-up `d_k = min(d, (1+k)/(10+k))`.
+/// With full-batch steps, the weights after step k are what a k-epoch training keeps as its last
+/// weights, so the oracle is built from five independent trainings. d = 0.3 makes the last two
+/// steps use the cap and the first three the warm-up. The average's validation loss is
+/// recomputed through the closed-loop policy.
+#[test]
+fn an_ema_of_weights_is_the_recursion_over_the_optimiser_iterates() {
+    let data = synthetic(12, 40, 4);
+    let (input, output) = layouts();
+    let net = NetworkConfig {
+        hidden: vec![16, 16],
+    };
+    let full_batch = |epochs: usize, keep_weights: KeepWeights| TrainConfig {
+        batch_size: 10_000,
+        learning_rate: 1e-2,
+        validation_fraction: 0.25,
+        keep_weights,
+        ..quiet(epochs, 5)
+    };
+    let iterate = |k: usize| {
+        flat(
+            &train(
+                &data,
+                &input,
+                &output,
+                &net,
+                &full_batch(k, KeepWeights::Last),
+            )
+            .unwrap(),
+        )
+    };
+    let steps = 5;
+    let d = 0.3f64;
+    let mut oracle: Vec<f64> = flat_init(&data, &net, 5)
+        .into_iter()
+        .map(f64::from)
+        .collect();
+    let mut last_iterate = Vec::new();
+    for k in 0..steps {
+        let dk = f64::from(d.min((1.0 + k as f64) / (10.0 + k as f64)) as f32);
+        last_iterate = iterate(k + 1);
+        for (a, w) in oracle.iter_mut().zip(&last_iterate) {
+            *a = dk * *a + (1.0 - dk) * f64::from(*w);
+        }
+    }
+    let oracle: Vec<f32> = oracle.into_iter().map(|a| a as f32).collect();
+    let averaged = train(
+        &data,
+        &input,
+        &output,
+        &net,
+        &full_batch(steps, KeepWeights::Ema(d)),
+    )
+    .unwrap();
+    let gap = max_gap(&flat(&averaged), &oracle);
+    assert!(gap < 1e-5, "the average is {gap} from the recursion");
+    assert!(
+        max_gap(&last_iterate, &oracle) > 1e-3,
+        "the oracle must differ from the last weights"
+    );
+
+    // Averaging does not change the optimisation itself.
+    let last = train(
+        &data,
+        &input,
+        &output,
+        &net,
+        &full_batch(steps, KeepWeights::Last),
+    )
+    .unwrap();
+    let losses = |o: &TrainingOutcome| -> Vec<(f64, Option<f64>)> {
+        o.curve.iter().map(|r| (r.train_loss, r.val_loss)).collect()
+    };
+    assert_eq!(losses(&last), losses(&averaged));
+
+    // The recorded validation loss is the average's own (L1 in normalised units).
+    let kept = averaged.checkpoint.metadata.kept_val_loss.unwrap();
+    let recomputed = val_loss_through_policy(&averaged, &data);
+    assert!((recomputed - kept).abs() < 1e-4, "{recomputed} vs {kept}");
+    let recomputed_last = val_loss_through_policy(&last, &data);
+    assert!(
+        (recomputed_last - last.curve.last().unwrap().val_loss.unwrap()).abs() < 1e-4,
+        "the last weights' validation loss is the last epoch's"
+    );
+
+    for bad in [0.0, 1.0, f64::NAN] {
+        let err = train(
+            &data,
+            &input,
+            &output,
+            &net,
+            &full_batch(1, KeepWeights::Ema(bad)),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(err.contains("keep_weights"), "{err}");
+    }
+}
+
+/// The initial weights a training with this seed starts from.
+fn flat_init(data: &BcDataset, net: &NetworkConfig, seed: u64) -> Vec<f32> {
+    flat_weights(
+        &MlpWeights::init(data.input_width(), &net.hidden, data.action_width(), seed).unwrap(),
+    )
 }

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use gaitlab::config::Config;
 use gaitlab::engine::Stage;
 use gaitlab::goal::GoalPreset;
-use gaitlab::policy::ActionKind;
+use gaitlab::policy::{ActionKind, KeepWeights};
 use gaitlab::stages::plot::Plot;
 use gaitlab::stages::report::{
     render_report, render_report_detailed, ReportError, ReportInputs, ReportParams, Verdict,
@@ -26,6 +26,7 @@ seeds = [0, 1]
 n_rollouts = 12
 vx = [-0.1, 0.5]
 vy = [-0.3, 0.3]
+hold_velocity = 0.25
 
 [goals]
 con = "con"
@@ -35,6 +36,7 @@ con_gait = "con_gait"
 
 [train]
 epochs = 5
+keep_weights = { ema = 0.99 }
 
 [[eval]]
 name = "ood"
@@ -285,6 +287,9 @@ fn write_train(dir: &Path, policy: &str, seed: u64, epochs: u32) {
         final_train_loss: last_train,
         final_val_loss: last_val,
         best_val_loss: last_val,
+        kept_weights: KeepWeights::Ema(0.99),
+        // Distinct from every curve value, so the report's column must come from the record.
+        kept_val_loss: Some(0.0123 + 1e-4 * seed as f64),
     }
     .write(dir)
     .unwrap();
@@ -497,6 +502,11 @@ fn synthetic_run_writes_tables_figures_and_report() {
         "| con | Con. | contact | 1 |",
         "| vel_gait_con | Vel.+Gait+Con. | velocity + gait + phase + contact | 1 |",
         "5 epochs",
+        "- Weights kept: exponential moving average over steps, decay 0.99",
+        "a later segment keeps the previous (vx, vy) with probability 0.25",
+        "| best val loss | kept weights' val loss |",
+        "| 1.2300e-2 |",
+        "| 1.2400e-2 |",
         "| policy | gait | commands | episodes | seeds | survival [%] |",
         "| Vel.+Gait+Con. | trot | out | 36 | 2 | 0.0 [0.0, 0.0] | 3.00 [3.00, 3.00] | 3.00 |",
         "![Grid ood: heatmaps (Fig. 6)](figures/heatmap_ood_trot.png)",

@@ -11,7 +11,7 @@ use serde::de::{self, MapAccess, SeqAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize};
 
 use crate::goal::GoalSpec;
-use crate::policy::ActionKind;
+use crate::policy::{ActionKind, KeepWeights};
 
 /// A whole experiment after `extends` and `--set` have been applied.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -613,6 +613,10 @@ pub struct TrainSection {
     /// Stop after this many epochs without validation improvement (default: never).
     #[serde(default)]
     pub early_stopping_patience: Option<u32>,
+    /// Which weights the policy keeps: `"last"` (default), `"best_validation"` or
+    /// `{ ema = <decay per step> }`.
+    #[serde(default)]
+    pub keep_weights: KeepWeights,
 }
 
 fn default_loss() -> Loss {
@@ -642,6 +646,7 @@ impl Default for TrainSection {
             dropout: 0.0,
             val_fraction: default_val_fraction(),
             early_stopping_patience: None,
+            keep_weights: KeepWeights::Last,
         }
     }
 }

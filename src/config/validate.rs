@@ -6,6 +6,7 @@ use std::collections::BTreeSet;
 
 use super::schema::*;
 use crate::goal::GoalSpec;
+use crate::policy::KeepWeights;
 
 /// One failed check: the offending key path (`rollout.vx`, `eval.0.vx.step`) and what was wrong.
 #[derive(Debug, Clone, PartialEq)]
@@ -470,6 +471,23 @@ impl Validate for TrainSection {
         );
         if let Some(p) = self.early_stopping_patience {
             c.check(p >= 1, "early_stopping_patience", "at least 1 epoch", p);
+        }
+        match self.keep_weights {
+            KeepWeights::Ema(d) => {
+                c.check(
+                    d > 0.0 && d < 1.0,
+                    "keep_weights",
+                    "an ema decay in (0, 1)",
+                    d,
+                );
+            }
+            KeepWeights::BestValidation => c.check(
+                self.val_fraction > 0.0,
+                "keep_weights",
+                "val_fraction > 0 for best_validation",
+                format_args!("val_fraction = {}", self.val_fraction),
+            ),
+            KeepWeights::Last => {}
         }
     }
 }

@@ -34,6 +34,18 @@ pub(crate) struct AdamSettings {
     pub seed: u64,
 }
 
+impl AdamSettings {
+    /// Settings of a network that only predicts (no step is ever taken).
+    pub(crate) fn inference() -> Self {
+        Self {
+            learning_rate: 0.0,
+            weight_decay: 0.0,
+            dropout: 0.0,
+            seed: 0,
+        }
+    }
+}
+
 /// An MLP whose parameters live in dfdx tensors, plus its Adam state.
 pub(crate) struct DfdxMlp {
     dev: Cpu,
@@ -43,6 +55,25 @@ pub(crate) struct DfdxMlp {
     moment1: Gradients<f32, Cpu>,
     moment2: Gradients<f32, Cpu>,
     dropout: f64,
+    /// Exponential moving average of the parameters, when kept.
+    average: Option<WeightAverage>,
+}
+
+/// An exponential moving average of the parameters over optimiser steps.
+struct WeightAverage {
+    layers: Vec<(Matrix, Vector)>,
+    decay: f64,
+    updates: u64,
+}
+
+impl WeightAverage {
+    /// The decay of the next update: `min(decay, (1 + k) / (10 + k))` after k updates. The
+    /// warm-up lets the average forget the initial weights within the first hundred steps, so
+    /// a short training's average is not pinned to its random start (`decay^T` would be).
+    fn next_decay(&self) -> f64 {
+        let k = self.updates as f64;
+        self.decay.min((1.0 + k) / (10.0 + k))
+    }
 }
 
 impl DfdxMlp {
@@ -75,25 +106,33 @@ impl DfdxMlp {
             moment1: Gradients::leaky(),
             moment2: Gradients::leaky(),
             dropout: settings.dropout,
+            average: None,
         }
+    }
+
+    /// Starts an exponential moving average of the parameters from their current values; every
+    /// later [`Self::train_step`] moves it towards the new parameters by `1 − d_k`, with
+    /// `d_k = min(decay, (1 + k) / (10 + k))` at the k-th update (k from 0). It lives in
+    /// tensors beside the parameters, so keeping it costs no copy out of dfdx per step.
+    pub(crate) fn keep_average(&mut self, decay: f64) {
+        self.average = Some(WeightAverage {
+            layers: self.layers.clone(),
+            decay,
+            updates: 0,
+        });
+    }
+
+    /// The averaged parameters, if [`Self::keep_average`] was called.
+    pub(crate) fn average_weights(&self) -> Result<Option<MlpWeights>, PolicyError> {
+        self.average
+            .as_ref()
+            .map(|average| layer_weights(&average.layers))
+            .transpose()
     }
 
     /// Copies the current parameters out.
     pub(crate) fn weights(&self) -> Result<MlpWeights, PolicyError> {
-        let layers = self
-            .layers
-            .iter()
-            .map(|(w, b)| {
-                let (outputs, inputs) = *w.shape();
-                LayerWeights {
-                    inputs,
-                    outputs,
-                    weight: w.as_vec(),
-                    bias: b.as_vec(),
-                }
-            })
-            .collect();
-        MlpWeights::new(layers)
+        layer_weights(&self.layers)
     }
 
     fn input_width(&self) -> usize {
@@ -180,8 +219,34 @@ impl DfdxMlp {
             adam_update(adam, *step, w, &mut grads, moment1, moment2)?;
             adam_update(adam, *step, b, &mut grads, moment1, moment2)?;
         }
+        if let Some(average) = self.average.as_mut() {
+            // Both factors in f32, the tensors' type, so they sum to exactly one there.
+            let d = average.next_decay() as f32;
+            let (keep, take) = (f64::from(d), f64::from(1.0 - d));
+            for ((aw, ab), (w, b)) in average.layers.iter_mut().zip(&self.layers) {
+                aw.try_axpy(keep, w, take).map_err(backend)?;
+                ab.try_axpy(keep, b, take).map_err(backend)?;
+            }
+            average.updates += 1;
+        }
         Ok(value)
     }
+}
+
+fn layer_weights(layers: &[(Matrix, Vector)]) -> Result<MlpWeights, PolicyError> {
+    let layers = layers
+        .iter()
+        .map(|(w, b)| {
+            let (outputs, inputs) = *w.shape();
+            LayerWeights {
+                inputs,
+                outputs,
+                weight: w.as_vec(),
+                bias: b.as_vec(),
+            }
+        })
+        .collect();
+    MlpWeights::new(layers)
 }
 
 fn adam_update<S: dfdx::shapes::Shape>(
@@ -219,14 +284,5 @@ pub fn dfdx_forward(
     inputs: &[f32],
     rows: usize,
 ) -> Result<Vec<f32>, PolicyError> {
-    let net = DfdxMlp::new(
-        weights,
-        AdamSettings {
-            learning_rate: 0.0,
-            weight_decay: 0.0,
-            dropout: 0.0,
-            seed: 0,
-        },
-    );
-    net.predict(inputs, rows)
+    DfdxMlp::new(weights, AdamSettings::inference()).predict(inputs, rows)
 }

@@ -34,6 +34,7 @@ pub use mlp::dfdx_forward;
 pub use normaliser::Normaliser;
 pub use training::{
     fine_tune_with_progress, split_by_rollout, train, train_with_progress, BcDataset, EpochRecord,
-    LossKind, NetworkConfig, RolloutSplit, TrainConfig, TrainingMetadata, TrainingOutcome,
+    KeepWeights, LossKind, NetworkConfig, RolloutSplit, TrainConfig, TrainingMetadata,
+    TrainingOutcome,
 };
 pub use weights::{LayerWeights, MlpWeights};

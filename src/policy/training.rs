@@ -60,6 +60,72 @@ impl Default for NetworkConfig {
     }
 }
 
+/// Which weights a trained policy keeps (`[train] keep_weights`).
+///
+/// Closed-loop survival can move by tens of points between two epochs whose validation losses
+/// differ by 1 % (Bolt), so the choice is explicit rather than implied by early stopping.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum KeepWeights {
+    /// The weights after the last optimiser step.
+    #[default]
+    Last,
+    /// The weights of the epoch with the lowest validation loss.
+    BestValidation,
+    /// An exponential moving average of the weights over optimiser steps with this decay per
+    /// step, in (0, 1) (Polyak averaging; the average starts at the initial weights).
+    Ema(f64),
+}
+
+/// Hand-written so a near miss gets a hint: `"ema"` without a decay, an unknown choice, or a
+/// table with keys other than `ema` each name the accepted forms.
+impl<'de> Deserialize<'de> for KeepWeights {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        deserializer.deserialize_any(KeepWeightsVisitor)
+    }
+}
+
+const KEEP_WEIGHTS_FORMS: &str = r#""last", "best_validation" or { ema = <decay in (0, 1)> }"#;
+
+struct KeepWeightsVisitor;
+
+impl<'de> serde::de::Visitor<'de> for KeepWeightsVisitor {
+    type Value = KeepWeights;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        write!(f, "{KEEP_WEIGHTS_FORMS}")
+    }
+
+    fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<KeepWeights, E> {
+        match v {
+            "last" => Ok(KeepWeights::Last),
+            "best_validation" => Ok(KeepWeights::BestValidation),
+            "ema" => Err(E::custom(
+                "ema needs its decay per step: keep_weights = { ema = 0.999 }",
+            )),
+            other => Err(E::custom(format!(
+                "unknown choice `{other}`, expected {KEEP_WEIGHTS_FORMS}"
+            ))),
+        }
+    }
+
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<KeepWeights, A::Error> {
+        use serde::de::Error;
+        let mut decay = None;
+        while let Some(key) = map.next_key::<String>()? {
+            if key != "ema" || decay.is_some() {
+                return Err(A::Error::custom(format!(
+                    "unexpected key `{key}`, expected {KEEP_WEIGHTS_FORMS}"
+                )));
+            }
+            decay = Some(map.next_value::<f64>()?);
+        }
+        decay.map(KeepWeights::Ema).ok_or_else(|| {
+            A::Error::custom(format!("an empty table, expected {KEEP_WEIGHTS_FORMS}"))
+        })
+    }
+}
+
 /// Optimisation settings (`[train]` in an experiment).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -83,8 +149,10 @@ pub struct TrainConfig {
     pub normalise_targets: bool,
     /// Fraction of rollouts held out for validation (0 disables validation).
     pub validation_fraction: f64,
-    /// Stop after this many epochs without a better validation loss and keep the best weights.
+    /// Stop after this many epochs without a better validation loss.
     pub patience: Option<usize>,
+    /// Which weights the policy keeps when training ends.
+    pub keep_weights: KeepWeights,
     /// Standard deviations below this are raised to it (constant features).
     pub std_floor: f64,
     /// Seed of the split, the initial weights and the batch order.
@@ -108,6 +176,7 @@ impl Default for TrainConfig {
             normalise_targets: true,
             validation_fraction: 0.1,
             patience: None,
+            keep_weights: KeepWeights::Last,
             std_floor: 1e-3,
             seed: 0,
             threads: 1,
@@ -168,6 +237,21 @@ impl TrainConfig {
                 "patience",
                 "early stopping needs validation_fraction > 0".into(),
             );
+        }
+        match self.keep_weights {
+            KeepWeights::Ema(d) if !(d > 0.0 && d < 1.0) => {
+                return bad(
+                    "keep_weights",
+                    format!("the ema decay must be in (0, 1), got {d}"),
+                );
+            }
+            KeepWeights::BestValidation if self.validation_fraction == 0.0 => {
+                return bad(
+                    "keep_weights",
+                    "best_validation needs validation_fraction > 0".into(),
+                );
+            }
+            _ => {}
         }
         if !(self.std_floor.is_finite() && self.std_floor > 0.0) {
             return bad(
@@ -403,6 +487,9 @@ pub struct TrainingMetadata {
     pub best_val_loss: Option<f64>,
     /// Training loss of the last epoch.
     pub final_train_loss: f64,
+    /// Validation loss of the weights the policy keeps (see [`TrainConfig::keep_weights`]).
+    #[serde(default)]
+    pub kept_val_loss: Option<f64>,
     /// Training rows.
     pub train_rows: usize,
     /// Validation rows.
@@ -617,11 +704,14 @@ fn train_in_pool(
     let mut order = split.train_rows.clone();
     let (mut xb, mut yb) = (Vec::new(), Vec::new());
     let mut curve = Vec::with_capacity(config.epochs);
-    // (validation loss, epoch) of the best epoch; its weights are kept only for early stopping.
+    // (validation loss, epoch) of the best epoch; its weights are copied out only when kept.
     let mut best: Option<(f64, usize)> = None;
     let mut best_weights: Option<MlpWeights> = None;
     let mut since_best = 0;
     let mut stopped_early = false;
+    if let KeepWeights::Ema(decay) = config.keep_weights {
+        net.keep_average(decay);
+    }
     for epoch in 1..=config.epochs {
         order.shuffle(&mut order_rng);
         let mut loss_sum = 0.0;
@@ -656,7 +746,7 @@ fn train_in_pool(
         if let Some(v) = val_loss {
             if best.is_none_or(|(b, _)| v < b) {
                 best = Some((v, epoch));
-                if config.patience.is_some() {
+                if config.keep_weights == KeepWeights::BestValidation {
                     best_weights = Some(net.weights()?);
                 }
                 since_best = 0;
@@ -671,9 +761,29 @@ fn train_in_pool(
     }
     let final_train_loss = curve.last().map_or(f64::NAN, |r| r.train_loss);
     let (best_val_loss, best_epoch) = (best.map(|b| b.0), best.map(|b| b.1));
-    let weights = match best_weights {
-        Some(w) => w,
-        None => net.weights()?,
+    let final_val_loss = curve.last().and_then(|r| r.val_loss);
+    let (weights, kept_val_loss) = match config.keep_weights {
+        KeepWeights::Last => (net.weights()?, final_val_loss),
+        KeepWeights::BestValidation => {
+            // validate() demands a validation split, so every epoch was scored.
+            let w = best_weights.ok_or_else(|| {
+                PolicyError::Backend("best_validation kept no weights: no epoch was scored".into())
+            })?;
+            (w, best_val_loss)
+        }
+        KeepWeights::Ema(_) => {
+            let average = net
+                .average_weights()?
+                .ok_or_else(|| PolicyError::Backend("the weight average was not kept".into()))?;
+            // The average is a network no epoch evaluated: score it on the same split.
+            let kept_val_loss = if split.val_rows.is_empty() {
+                None
+            } else {
+                let scorer = DfdxMlp::new(&average, AdamSettings::inference());
+                Some(evaluate(&scorer, &xs, &ys, &split.val_rows, config)?)
+            };
+            (average, kept_val_loss)
+        }
     };
     let metadata = TrainingMetadata {
         network,
@@ -683,6 +793,7 @@ fn train_in_pool(
         best_epoch,
         best_val_loss,
         final_train_loss,
+        kept_val_loss,
         train_rows: split.train_rows.len(),
         val_rows: split.val_rows.len(),
         train_rollouts: split.train_rollouts.clone(),

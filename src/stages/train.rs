@@ -182,6 +182,7 @@ impl Stage for TrainStage {
             },
             validation_fraction: self.train.val_fraction,
             patience: self.train.early_stopping_patience.map(|p| p as usize),
+            keep_weights: self.train.keep_weights,
             seed: self.seed,
             threads: 1,
             show_progress: false,
@@ -239,6 +240,8 @@ impl Stage for TrainStage {
             final_train_loss: last.map(|e| e.train_loss),
             final_val_loss: last.and_then(|e| e.val_loss),
             best_val_loss: best_val.is_finite().then_some(best_val),
+            kept_weights: self.train.keep_weights,
+            kept_val_loss: outcome.checkpoint.metadata.kept_val_loss,
         }
         .write(out)?;
         // The view gets a runnable copy: `gaitlab episode --controller policy --policy <dir>`.
@@ -264,6 +267,9 @@ impl Stage for TrainStage {
         }
         if best_val.is_finite() {
             s = s.metric("best_val_loss", best_val);
+        }
+        if let Some(v) = outcome.checkpoint.metadata.kept_val_loss {
+            s = s.metric("kept_val_loss", v);
         }
         Ok(s)
     }

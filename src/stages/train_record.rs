@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::goal::GoalSpec;
-use crate::policy::ActionKind;
+use crate::policy::{ActionKind, KeepWeights};
 
 /// File name of the record inside a train output folder (and its published copy).
 pub const TRAIN_RECORD_FILE: &str = "train.json";
@@ -42,6 +42,10 @@ pub struct TrainRecord {
     pub final_val_loss: Option<f64>,
     /// Lowest validation loss over the epochs.
     pub best_val_loss: Option<f64>,
+    /// Which weights the policy kept (`[train] keep_weights`).
+    pub kept_weights: KeepWeights,
+    /// Validation loss of the kept weights (for an average, scored after training).
+    pub kept_val_loss: Option<f64>,
 }
 
 /// Why a record could not be read or written.
@@ -111,6 +115,8 @@ mod tests {
             final_train_loss: Some(0.1),
             final_val_loss: None,
             best_val_loss: None,
+            kept_weights: KeepWeights::Ema(0.999),
+            kept_val_loss: Some(0.2),
         }
     }
 

@@ -178,6 +178,7 @@ mod tests {
             round,
             rows,
             epochs: Vec::new(),
+            kept_val_loss: None,
         };
         let runs = vec![
             run(0, 0, 100),

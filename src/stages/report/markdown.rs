@@ -4,6 +4,7 @@
 use std::fmt::Write;
 
 use crate::config::schema::Sweep;
+use crate::policy::KeepWeights;
 
 use super::bootstrap::{LEVEL, RESAMPLES};
 use super::claims::{ClaimCheck, ClaimsReport};
@@ -116,7 +117,7 @@ fn configuration(md: &mut String, c: &ReportContent<'_>) {
     let _ = writeln!(
         md,
         "- Rollouts: {} expert rollouts × {} segment(s) of {}–{} s; training range vx ∈ [{}, {}] \
-         m/s, vy ∈ [{}, {}] m/s; gaits (weight): {}; {} perturbed state(s) per nominal state",
+         m/s, vy ∈ [{}, {}] m/s; gaits (weight): {}{}; {} perturbed state(s) per nominal state",
         r.n_rollouts,
         r.segments_per_rollout,
         r.duration[0],
@@ -126,6 +127,14 @@ fn configuration(md: &mut String, c: &ReportContent<'_>) {
         r.vy[0],
         r.vy[1],
         gaits.join(", "),
+        if r.hold_velocity > 0.0 {
+            format!(
+                "; a later segment keeps the previous (vx, vy) with probability {}",
+                r.hold_velocity
+            )
+        } else {
+            String::new()
+        },
         r.perturbations_per_state
     );
     let hidden: Vec<String> = p.network.hidden.iter().map(|h| h.to_string()).collect();
@@ -151,6 +160,7 @@ fn configuration(md: &mut String, c: &ReportContent<'_>) {
             .map(|n| format!(", early stopping after {n} epochs"))
             .unwrap_or_default()
     );
+    let _ = writeln!(md, "- Weights kept: {}", kept_weights(t.keep_weights));
     let _ = writeln!(md, "- Episodes evaluated: {}\n", c.n_episodes);
     let _ = writeln!(md, "### Policies\n");
     let _ = writeln!(md, "| policy | label | goal blocks | contact horizon K |");
@@ -514,9 +524,10 @@ fn training(md: &mut String, c: &ReportContent<'_>) {
     let _ = writeln!(md, "## Training\n");
     let _ = writeln!(
         md,
-        "| policy | seed | epochs | final train loss | final val loss | best val loss |"
+        "| policy | seed | epochs | final train loss | final val loss | best val loss | kept \
+         weights' val loss |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|");
     for run in c.runs {
         let last = run.last();
         let best = run
@@ -527,7 +538,7 @@ fn training(md: &mut String, c: &ReportContent<'_>) {
             .fold(f64::INFINITY, f64::min);
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} |",
             cell(&c.catalog.style(&run.policy).label),
             run.seed,
             run.epochs.len(),
@@ -538,6 +549,8 @@ fn training(md: &mut String, c: &ReportContent<'_>) {
             } else {
                 "n/a".to_string()
             },
+            run.kept_val_loss
+                .map_or("n/a".to_string(), |v| format!("{v:.4e}")),
         );
     }
     let _ = writeln!(md);
@@ -554,4 +567,13 @@ fn notes(md: &mut String, c: &ReportContent<'_>) {
          `summary_by_policy.csv` (pooled over starting gaits), `episodes_all.csv` (every \
          episode); parquet copies sit in the plot stage's cache folder."
     );
+}
+
+/// How the report names a `[train] keep_weights` choice.
+fn kept_weights(keep: KeepWeights) -> String {
+    match keep {
+        KeepWeights::Last => "last epoch".into(),
+        KeepWeights::BestValidation => "best validation epoch".into(),
+        KeepWeights::Ema(d) => format!("exponential moving average over steps, decay {d}"),
+    }
 }

@@ -38,6 +38,8 @@ pub struct RolloutInfo {
     pub gaits: BTreeMap<String, f64>,
     /// Perturbed states per nominal state.
     pub perturbations_per_state: u32,
+    /// Probability that a later segment keeps the previous segment's (vx, vy).
+    pub hold_velocity: f64,
 }
 
 /// The typed params of the plot stage.
@@ -89,6 +91,7 @@ impl ReportParams {
                 duration: r.duration,
                 gaits: r.gaits.clone(),
                 perturbations_per_state: r.perturbations_per_state,
+                hold_velocity: r.hold_velocity,
             },
             goals: config.goals.clone(),
             network: config.network.clone(),

@@ -34,6 +34,8 @@ pub struct TrainingRun {
     pub rows: u64,
     /// One entry per epoch, in file order.
     pub epochs: Vec<EpochLoss>,
+    /// Validation loss of the weights the policy kept (an average's is no epoch's).
+    pub kept_val_loss: Option<f64>,
 }
 
 impl TrainingRun {
@@ -64,6 +66,7 @@ pub fn load_training_run(dir: &Path) -> Result<TrainingRun, ReportError> {
         round: record.round,
         rows: record.rows,
         epochs,
+        kept_val_loss: record.kept_val_loss,
     })
 }
 
