@@ -284,10 +284,16 @@ fn best_validation_keeps_the_best_epoch_and_early_stopping_only_stops() {
     .unwrap();
     assert_eq!(all.checkpoint.metadata.epochs_run, meta.epochs_run + 5);
     let all_best = all.checkpoint.metadata.best_val_loss.unwrap();
+    let all_last = all.curve.last().unwrap().val_loss.unwrap();
+    assert!(
+        all_last > all_best + 1e-3,
+        "the best epoch must not be the last: {all_last} vs {all_best}"
+    );
     assert!(
         (val_loss_through_policy(&all, &data) - all_best).abs() < 1e-4,
         "the kept weights are the best epoch's"
     );
+    assert_eq!(all.checkpoint.metadata.kept_val_loss, Some(all_best));
 
     // Keeping the best epoch needs a validation split.
     let no_val = TrainConfig {
@@ -566,8 +572,39 @@ fn an_ema_of_weights_is_the_recursion_over_the_optimiser_iterates() {
             .unwrap(),
         )
     };
-    let steps = 5;
     let d = 0.3f64;
+
+    // One step: the average is 0.1 w0 + 0.9 w1 (warm-up d_0 = 0.1), so it must start from the
+    // initial weights, not from the first iterate.
+    let w0 = flat_init(&data, &net, 5);
+    let w1 = iterate(1);
+    let one_step: Vec<f32> = w0
+        .iter()
+        .zip(&w1)
+        .map(|(a, b)| {
+            let d0 = f64::from(0.1f32);
+            (d0 * f64::from(*a) + (1.0 - d0) * f64::from(*b)) as f32
+        })
+        .collect();
+    let averaged_once = train(
+        &data,
+        &input,
+        &output,
+        &net,
+        &full_batch(1, KeepWeights::Ema(d)),
+    )
+    .unwrap();
+    let gap = max_gap(&flat(&averaged_once), &one_step);
+    assert!(
+        gap < 1e-6,
+        "one step: the average is {gap} from 0.1 w0 + 0.9 w1"
+    );
+    assert!(
+        max_gap(&w1, &one_step) > 1e-4,
+        "one step: the average must differ from the first iterate"
+    );
+
+    let steps = 5;
     let mut oracle: Vec<f64> = flat_init(&data, &net, 5)
         .into_iter()
         .map(f64::from)
