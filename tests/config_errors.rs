@@ -469,43 +469,29 @@ fn keep_weights_takes_a_choice_or_an_ema_decay_and_names_bad_ones() {
         let r = load(&f, &[]).unwrap();
         assert_eq!(r.config.train.keep_weights, keep, "{text}");
     }
-    let f = c.file(
-        "a.toml",
-        &format!("{HEAD}[train]\nkeep_weights = {{ ema = 1.5 }}\n"),
-    );
-    let (_, t) = c.error(&f, &[]);
-    assert!(
-        t.contains("invalid value for `train.keep_weights`") && t.contains("found 1.5"),
-        "{t}"
-    );
-    assert_points_at(&t, "a.toml", 4, "keep_weights = { ema = 1.5 }");
-
-    let f = c.file(
-        "b.toml",
-        &format!("{HEAD}[train]\nkeep_weights = \"best\"\n"),
-    );
-    let (_, t) = c.error(&f, &[]);
-    assert!(t.contains("`train.keep_weights`"), "{t}");
-    assert!(t.contains("best_validation"), "names the choices:\n{t}");
-    assert_points_at(&t, "b.toml", 4, "keep_weights = \"best\"");
-
-    // Near misses name the accepted forms.
-    for (name, text, needle) in [
-        ("f.toml", "\"ema\"", "keep_weights = { ema = 0.999 }"),
+    // Bad values and near misses point at the line and name what is accepted.
+    for (name, text, needles) in [
+        (
+            "a.toml",
+            "{ ema = 1.5 }",
+            &["invalid value for `train.keep_weights`", "found 1.5"][..],
+        ),
+        ("b.toml", "\"best\"", &["best_validation"]),
+        ("f.toml", "\"ema\"", &["keep_weights = { ema = 0.999 }"]),
         (
             "g.toml",
             "{ ema = 0.9, decay = 0.1 }",
-            "unexpected key `decay`",
+            &["unexpected key `decay`"],
         ),
-        ("h.toml", "{ best = 0.9 }", "unexpected key `best`"),
-        ("i.toml", "{}", "an empty table"),
+        ("h.toml", "{ best = 0.9 }", &["unexpected key `best`"]),
+        ("i.toml", "{}", &["an empty table"]),
     ] {
         let f = c.file(name, &format!("{HEAD}[train]\nkeep_weights = {text}\n"));
         let (_, t) = c.error(&f, &[]);
-        assert!(
-            t.contains("`train.keep_weights`") && t.contains(needle),
-            "{text}:\n{t}"
-        );
+        assert!(t.contains("`train.keep_weights`"), "{text}:\n{t}");
+        for needle in needles {
+            assert!(t.contains(needle), "{text}: no `{needle}` in\n{t}");
+        }
         assert_points_at(&t, name, 4, &format!("keep_weights = {text}"));
     }
 
