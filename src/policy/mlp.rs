@@ -220,7 +220,9 @@ impl DfdxMlp {
             adam_update(adam, *step, b, &mut grads, moment1, moment2)?;
         }
         if let Some(average) = self.average.as_mut() {
-            // Both factors in f32, the tensors' type, so they sum to exactly one there.
+            // Both factors in f32, the tensors' type: from the ninth step on, d ≥ 0.5, so
+            // 1 − d is exact and the pair sums to exactly one; in the first eight steps of
+            // the warm-up the sum is within one f32 rounding of one.
             let d = average.next_decay() as f32;
             let (keep, take) = (f64::from(d), f64::from(1.0 - d));
             for ((aw, ab), (w, b)) in average.layers.iter_mut().zip(&self.layers) {
