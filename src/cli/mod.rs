@@ -3,7 +3,7 @@
 
 pub mod args;
 mod controllers;
-mod episode_cmd;
+pub(crate) mod episode_cmd;
 pub mod execution_profile;
 pub mod pipeline;
 mod results_index;

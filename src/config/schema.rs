@@ -887,6 +887,19 @@ pub struct EvalGrid {
     /// Episodes per grid cell (default 1).
     #[serde(default = "default_episodes_per_cell")]
     pub episodes_per_cell: u32,
+    /// Stages the grid's episodes are split over per controller, merged into one table
+    /// byte-identical to the unsharded one (default 1: no split).
+    #[serde(default = "default_shards", skip_serializing_if = "is_one_shard")]
+    pub shards: u32,
+}
+
+fn default_shards() -> u32 {
+    1
+}
+
+/// An unsharded grid serialises as it did before `shards` existed: its keys stay.
+fn is_one_shard(shards: &u32) -> bool {
+    *shards == 1
 }
 
 /// The command axes of an `[[eval]]` grid, each expanded to its values.
@@ -928,6 +941,18 @@ impl EvalGrid {
                 vy: values(&self.vy),
             }
         }
+    }
+
+    /// Episodes of the grid: gaits × commands × episodes per cell.
+    pub fn episode_count(&self) -> usize {
+        let commands = match self.axes() {
+            CommandAxes::Cartesian { vx, vy } => vx.len() * vy.len(),
+            CommandAxes::Polar {
+                speed,
+                direction_deg,
+            } => speed.len() * direction_deg.len(),
+        };
+        self.gaits.len() * commands * self.episodes_per_cell as usize
     }
 
     /// Writes the documented default `[0.0]` into an omitted `vx`/`vy` of a cartesian grid, so

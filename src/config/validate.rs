@@ -589,6 +589,13 @@ impl Validate for EvalGrid {
             "at least 1",
             self.episodes_per_cell,
         );
+        let episodes = self.episode_count();
+        c.check(
+            self.shards >= 1 && self.shards as usize <= episodes.max(1),
+            "shards",
+            format!("from 1 to the grid's {episodes} episodes"),
+            self.shards,
+        );
         if let Some(p) = &self.pushes {
             p.validate(&mut c.at("pushes"));
         }

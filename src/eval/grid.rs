@@ -196,6 +196,7 @@ mod tests {
             }),
             pushes: None,
             episodes_per_cell: 1,
+            shards: 1,
         }
     }
 
@@ -309,6 +310,10 @@ mod tests {
             }
         }
         assert_eq!(got, want);
+        assert_eq!(g.episode_count(), got.len());
+        for grid in [grid(), polar_grid()] {
+            assert_eq!(grid.episode_count(), expand_grid(&grid, "base").len());
+        }
     }
 
     #[test]

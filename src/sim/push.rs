@@ -64,6 +64,19 @@ impl Push {
     }
 }
 
+/// The CLI form [`Push::parse`] reads, `link:t:fx,fy,fz:duration`, with every number in its
+/// shortest exact decimal form, so the printed push parses back to the same push.
+impl std::fmt::Display for Push {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let [fx, fy, fz] = self.force;
+        write!(
+            f,
+            "{}:{}:{fx},{fy},{fz}:{}",
+            self.link, self.start, self.duration
+        )
+    }
+}
+
 /// How often random pushes come.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum PushRate {

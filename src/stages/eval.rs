@@ -24,6 +24,8 @@ use crate::stages::code_not_run::code_not_run;
 use crate::stages::sim_options::sim_options;
 
 use super::collect::{dataset_gaits, dataset_schema};
+use super::eval_outputs::{pushes_arg, switches_arg, write_eval_outputs, EPISODES_STEM};
+use super::eval_shards::{EvalMerge, Shard};
 use super::robot_inputs::{load_robot, RobotSource};
 use super::rounds::{rounds_of, train_id};
 use super::table::{episodes_table, load_episodes, Episode};
@@ -43,9 +45,11 @@ enum Driver {
     },
 }
 
-/// One grid evaluated with one controller.
+/// One grid evaluated with one controller (or one shard of its episodes).
 pub struct EvalStage {
     params: serde_json::Value,
+    /// The part of the grid this instance runs (`None`: all of it).
+    shard: Option<Shard>,
     robot: RobotSource,
     grid: EvalGrid,
     expert: ExpertSection,
@@ -62,7 +66,12 @@ struct EpisodeResult {
 }
 
 impl EvalStage {
-    fn new(resolved: &Resolved, grid: &EvalGrid, driver: Driver) -> Result<Self, StageError> {
+    fn new(
+        resolved: &Resolved,
+        grid: &EvalGrid,
+        driver: Driver,
+        shard: Option<Shard>,
+    ) -> Result<Self, StageError> {
         let cfg = &resolved.config;
         let mut params = resolved.subset(&["robot", "expert", "sim"]);
         params["eval"] = json!({ grid.name.clone(): serde_json::to_value(grid)? });
@@ -93,8 +102,12 @@ impl EvalStage {
                 params["round"] = json!(round);
             }
         }
+        if let Some(shard) = shard {
+            params["shard"] = json!({ "index": shard.index, "of": shard.of });
+        }
         Ok(Self {
             params,
+            shard,
             robot: RobotSource::of(resolved),
             grid: grid.clone(),
             expert: cfg.expert.clone(),
@@ -220,7 +233,11 @@ impl Controller for ExpertAsController {
 
 impl Stage for EvalStage {
     fn name(&self) -> &str {
-        "eval"
+        // A shard is not an eval to its consumers: only the merge of the shards is.
+        match self.shard {
+            None => "eval",
+            Some(_) => super::eval_shards::SHARD_STAGE,
+        }
     }
 
     fn version(&self) -> u32 {
@@ -242,7 +259,13 @@ impl Stage for EvalStage {
 
     fn run(&self, ctx: &StageContext<'_>, out: &Path) -> Result<Summary, StageError> {
         let desc = Arc::new(self.robot.load()?);
-        let specs = expand_grid(&self.grid, &desc.base_link());
+        let all = expand_grid(&self.grid, &desc.base_link());
+        let total = all.len();
+        let range = match self.shard {
+            Some(shard) => shard.range(total),
+            None => 0..total,
+        };
+        let specs = &all[range.clone()];
         let round = match &self.driver {
             Driver::Policy { round, .. } => *round,
             Driver::Expert => 0,
@@ -280,37 +303,24 @@ impl Stage for EvalStage {
                     .next()
                     .ok_or("policy eval needs the expert eval of its grid upstream")?;
                 let expert = load_episodes(&up.dir)?;
-                if expert.len() != specs.len() {
+                if expert.len() != total {
                     return Err(format!(
-                        "expert eval has {} episodes, this grid {}",
+                        "expert eval has {} episodes, this grid {total}",
                         expert.len(),
-                        specs.len()
                     )
                     .into());
                 }
-                expert
+                expert[range]
                     .iter()
                     .map(|e| [e.v_policy_x, e.v_policy_y])
                     .collect()
             }
         };
-        let n = specs.len();
-        let eps: Vec<f64> = results
-            .iter()
-            .zip(&v_expert)
-            .zip(&specs)
-            .map(|((r, ve), s)| scaled_error(*ve, r.v, r.t_surv, s.seconds))
-            .collect();
-        let in_dist: Vec<bool> = specs
-            .iter()
-            .map(|s| in_range(s.vx, s.vy, self.range.0, self.range.1))
-            .collect();
         let episodes: Vec<Episode> = specs
             .iter()
             .zip(&results)
             .zip(&v_expert)
-            .enumerate()
-            .map(|(i, ((spec, r), ve))| Episode {
+            .map(|((spec, r), ve)| Episode {
                 grid: self.grid.name.clone(),
                 policy: name.clone(),
                 seed,
@@ -319,7 +329,7 @@ impl Stage for EvalStage {
                 vx: spec.vx,
                 vy: spec.vy,
                 episode: spec.episode,
-                in_distribution: in_dist[i],
+                in_distribution: in_range(spec.vx, spec.vy, self.range.0, self.range.1),
                 switching: !spec.switches.is_empty(),
                 t_surv: r.t_surv,
                 t_max: spec.seconds,
@@ -328,39 +338,27 @@ impl Stage for EvalStage {
                 v_policy_y: r.v[1],
                 v_expert_x: ve[0],
                 v_expert_y: ve[1],
-                scaled_error: eps[i],
+                scaled_error: scaled_error(*ve, r.v, r.t_surv, spec.seconds),
                 cmd_speed: spec.speed,
                 cmd_direction_deg: spec.direction_deg,
+                switches: switches_arg(&spec.switches),
+                pushes: pushes_arg(&spec.pushes),
             })
             .collect();
-        episodes_table(&episodes).write(&out.join("episodes"))?;
-        let survived = episodes.iter().filter(|e| e.survived()).count();
-        let survival = survived as f64 / n.max(1) as f64;
-        let mean_eps = eps.iter().sum::<f64>() / n.max(1) as f64;
-        let ood: Vec<usize> = (0..n).filter(|&i| !in_dist[i]).collect();
-        let ood_survival = if ood.is_empty() {
-            f64::NAN
-        } else {
-            ood.iter().filter(|&&i| episodes[i].survived()).count() as f64 / ood.len() as f64
-        };
-        std::fs::write(
-            out.join("eval.json"),
-            serde_json::to_vec_pretty(
-                &json!({"grid": self.grid.name, "policy": name, "seed": seed, "episodes": n, "survival_rate": survival, "mean_scaled_error": mean_eps, "ood_survival_rate": ood_survival}),
-            )?,
-        )?;
-        let mut s = Summary::default()
-            .metric("survival_rate", survival)
-            .metric("mean_scaled_error", mean_eps);
-        if ood_survival.is_finite() {
-            s = s.metric("ood_survival_rate", ood_survival);
+        match self.shard {
+            None => write_eval_outputs(out, &self.grid.name, &name, seed, &episodes),
+            Some(_) => {
+                // A shard's table is the merge's input; the merge writes what consumers read.
+                episodes_table(&episodes).write(&out.join(EPISODES_STEM))?;
+                Ok(Summary::default().metric("episodes", episodes.len() as f64))
+            }
         }
-        Ok(s)
     }
 }
 
 /// The pipeline factory: per grid, the expert reference, then every policy × seed after its
-/// train instance and the grid's expert reference.
+/// train instance and the grid's expert reference. A grid with `shards = N` gets, per
+/// controller, N shard instances `<id>/shard<i>` and the merge under the unsharded id.
 pub fn instances(
     resolved: &Resolved,
     made: &[StageInstance],
@@ -369,10 +367,15 @@ pub fn instances(
     let mut out = Vec::new();
     for grid in &cfg.eval {
         let expert_id = format!("eval/{}/expert", grid.name);
-        out.push(StageInstance::new(
-            expert_id.clone(),
-            EvalStage::new(resolved, grid, Driver::Expert)?,
-        ));
+        push_eval(
+            resolved,
+            grid,
+            Driver::Expert,
+            &expert_id,
+            &[],
+            None,
+            &mut out,
+        )?;
         for (policy, goal) in &cfg.goals {
             let last = rounds_of(resolved, policy);
             let every = cfg.dagger.as_ref().is_none_or(|d| d.eval_every_round);
@@ -397,15 +400,52 @@ pub fn instances(
                         0 => format!("eval/{}/{policy}/seed{seed}", grid.name),
                         r => format!("eval/{}/{policy}/seed{seed}/round{r}", grid.name),
                     };
-                    out.push(
-                        StageInstance::new(id, EvalStage::new(resolved, grid, driver)?)
-                            .after(train)
-                            .after(expert_id.clone())
-                            .seed(seed),
-                    );
+                    let after = [train, expert_id.clone()];
+                    push_eval(resolved, grid, driver, &id, &after, Some(seed), &mut out)?;
                 }
             }
         }
     }
     Ok(out)
+}
+
+/// Adds the instances of one controller on one grid under `id`: the eval itself, or its
+/// shards and their merge. `after` are the upstream ids every shard needs.
+fn push_eval(
+    resolved: &Resolved,
+    grid: &EvalGrid,
+    driver: Driver,
+    id: &str,
+    after: &[String],
+    seed: Option<u64>,
+    out: &mut Vec<StageInstance>,
+) -> Result<(), StageError> {
+    let with_deps = |mut inst: StageInstance| {
+        for a in after {
+            inst = inst.after(a.clone());
+        }
+        match seed {
+            Some(s) => inst.seed(s),
+            None => inst,
+        }
+    };
+    if grid.shards <= 1 {
+        let stage = EvalStage::new(resolved, grid, driver, None)?;
+        out.push(with_deps(StageInstance::new(id, stage)));
+        return Ok(());
+    }
+    let shards = Shard::all(grid.shards);
+    let unsharded = EvalStage::new(resolved, grid, driver.clone(), None)?;
+    let mut merge = StageInstance::new(id, EvalMerge::new(unsharded.params(), grid, &shards));
+    for shard in shards {
+        let shard_id = shard.id(id);
+        let stage = EvalStage::new(resolved, grid, driver.clone(), Some(shard))?;
+        out.push(with_deps(StageInstance::new(shard_id.clone(), stage)));
+        merge = merge.after(shard_id);
+    }
+    out.push(match seed {
+        Some(s) => merge.seed(s),
+        None => merge,
+    });
+    Ok(())
 }

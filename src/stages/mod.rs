@@ -5,6 +5,8 @@ pub mod code_not_run;
 pub mod collect;
 pub mod dagger;
 pub mod eval;
+pub mod eval_outputs;
+pub mod eval_shards;
 pub mod plot;
 pub mod policy_io;
 pub mod report;

@@ -143,6 +143,8 @@ mod tests {
             scaled_error: 0.1 * round as f64,
             cmd_speed: 0.0,
             cmd_direction_deg: 0.0,
+            switches: String::new(),
+            pushes: String::new(),
         }
     }
 

@@ -101,6 +101,8 @@ mod tests {
             scaled_error: 0.0,
             cmd_speed: 0.5,
             cmd_direction_deg: 0.0,
+            switches: String::new(),
+            pushes: String::new(),
         }
     }
 

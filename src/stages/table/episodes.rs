@@ -57,6 +57,12 @@ pub struct Episode {
     pub cmd_speed: f64,
     /// Commanded direction, degrees counter-clockwise from +x (as the grid named it).
     pub cmd_direction_deg: f64,
+    /// The episode's gait switches as `gaitlab episode --switch` takes them (`t:gait,t:gait`;
+    /// empty without switches), so a failure replays from its row.
+    pub switches: String,
+    /// The episode's pushes as `gaitlab episode --push` items (`link:t:fx,fy,fz:duration`),
+    /// separated by spaces; empty without pushes.
+    pub pushes: String,
 }
 
 impl Episode {
@@ -120,6 +126,16 @@ pub fn read_episode_table(path: &Path) -> Result<Vec<Episode>, TableError> {
             .map(|(x, y)| crate::eval::command_polar::polar_of(*x, *y))
             .unzip()
     };
+    // Tables written before the schedules were recorded replay nothing.
+    let schedule = |name: &str| -> Result<Vec<String>, TableError> {
+        if t.has_column(name) {
+            t.strings_or_empty(name)
+        } else {
+            Ok(vec![String::new(); t.height()])
+        }
+    };
+    let switches = schedule("switches")?;
+    let pushes = schedule("pushes")?;
     let bad = |row: usize, column: &str, message: String| t.bad_value(row, column, message);
     let mut out = Vec::with_capacity(t.height());
     for i in 0..t.height() {
@@ -162,6 +178,8 @@ pub fn read_episode_table(path: &Path) -> Result<Vec<Episode>, TableError> {
             scaled_error: scaled_error[i],
             cmd_speed: cmd_speed[i],
             cmd_direction_deg: cmd_direction_deg[i],
+            switches: switches[i].clone(),
+            pushes: pushes[i].clone(),
         });
     }
     Ok(out)
@@ -203,4 +221,6 @@ pub fn episodes_table(episodes: &[Episode]) -> Table {
         .column("scaled_error", f(|e| e.scaled_error))
         .column("cmd_speed", f(|e| e.cmd_speed))
         .column("cmd_direction_deg", f(|e| e.cmd_direction_deg))
+        .column("switches", s(|e| &e.switches))
+        .column("pushes", s(|e| &e.pushes))
 }
