@@ -456,3 +456,76 @@ fn a_fine_tuning_round_starts_from_the_previous_policy() {
     assert_eq!(tuned.target_normaliser, bc.target_normaliser);
     assert_ne!(tuned.weights, bc.weights);
 }
+
+#[test]
+fn the_bc_baseline_trains_on_as_many_labels_from_collect_alone() {
+    let dir = tempfile::tempdir().expect("temp folder");
+    let log = common::run_experiment(
+        dir.path(),
+        SMOKE_DAGGER,
+        &["--set", "dagger.bc_baseline=true"],
+    );
+    assert!(log.contains("0 failed"), "{log}");
+    let json = |p: PathBuf| -> serde_json::Value {
+        serde_json::from_slice(&std::fs::read(&p).expect("json file")).expect("parses")
+    };
+    let collect = entries(dir.path(), "collect");
+    assert_eq!(collect.len(), 1);
+    let collect_info = json(collect[0].join("out/collect.json"));
+    let collect_rows = collect_info["rows"].as_u64().expect("rows");
+    let nominal = collect_info["nominal_rollouts"].as_u64().expect("nominal") as u32;
+
+    let trains: Vec<serde_json::Value> = entries(dir.path(), "train")
+        .into_iter()
+        .map(|e| json(e.join("out/train.json")))
+        .filter(|t| t["policy"] == "con")
+        .collect();
+    let last = trains
+        .iter()
+        .find(|t| t["round"] == 2 && t.get("bc_baseline").is_none())
+        .expect("round 2's training");
+    let baseline = trains
+        .iter()
+        .find(|t| t["bc_baseline"] == true)
+        .expect("the baseline's training");
+    let labels = last["rows"].as_u64().expect("rows");
+    assert!(labels > collect_rows, "the rounds added labels");
+    assert_eq!(baseline["rows"].as_u64(), Some(labels), "as many labels");
+    assert_eq!(baseline["round"], 2);
+
+    let more = entries(dir.path(), "collect_more");
+    assert_eq!(more.len(), 1, "one extension for one goal and seed");
+    let ds = Dataset::open(&more[0].join("out/dataset")).expect("dataset opens");
+    assert_eq!(
+        ds.n_rows() as u64,
+        labels - collect_rows,
+        "cut to the label count"
+    );
+    let ids = ds.rollout_column().expect("rollout ids");
+    let stride = gaitlab::stages::collect::ROLLOUT_ID_STRIDE;
+    assert!(
+        ids.iter()
+            .all(|&r| r >= nominal * stride && r < ROUND_ID_BASE),
+        "rollouts numbered after collect's {nominal}"
+    );
+
+    // The baseline is evaluated on the grid and is one more row of the report's DAgger table.
+    let baseline_evals: Vec<PathBuf> = entries(dir.path(), "eval")
+        .into_iter()
+        .filter(|e| {
+            let csv = std::fs::read_to_string(e.join("out/episodes.csv")).expect("episodes");
+            let header: Vec<&str> = csv.lines().next().expect("header").split(',').collect();
+            let col = header
+                .iter()
+                .position(|h| *h == "bc_baseline")
+                .expect("column");
+            csv.lines()
+                .skip(1)
+                .all(|l| l.split(',').nth(col) == Some("true"))
+        })
+        .collect();
+    assert_eq!(baseline_evals.len(), 1, "{baseline_evals:?}");
+    let report =
+        std::fs::read_to_string(dir.path().join("smoke_dagger/report.md")).expect("report");
+    assert!(report.contains("| BC 2 |"), "{report}");
+}

@@ -685,3 +685,41 @@ fn goals_are_written_in_the_schema_column_order() {
         Err(DatasetError::Goal(_))
     ));
 }
+
+#[test]
+fn truncation_keeps_the_first_rows_in_file_order() {
+    let s = schema();
+    // Rollouts pushed out of order: the cut follows the finished file's order (by rollout).
+    let mut w = DatasetWriter::new(s.clone());
+    for r in [3u32, 1, 0, 2] {
+        for row in rollout_rows(&s, r) {
+            w.push_row(&row.values()).unwrap();
+        }
+    }
+    // Rollouts 0 and 1 (3 + 4 rows) and the first 2 of rollout 2's 5.
+    w.truncate(9);
+    assert_eq!(w.len(), 9);
+    let got = tempfile::tempdir().unwrap();
+    w.finish(got.path()).unwrap();
+
+    let mut want = DatasetWriter::new(s.clone());
+    let kept: Vec<Row> = [0u32, 1]
+        .iter()
+        .flat_map(|&r| rollout_rows(&s, r))
+        .chain(rollout_rows(&s, 2).into_iter().take(2))
+        .collect();
+    for row in &kept {
+        want.push_row(&row.values()).unwrap();
+    }
+    let dir = tempfile::tempdir().unwrap();
+    want.finish(dir.path()).unwrap();
+    assert!(bytes(got.path()) == bytes(dir.path()));
+
+    // Asking for more rows than there are keeps them all.
+    let mut all = DatasetWriter::new(s.clone());
+    for row in rollout_rows(&s, 0) {
+        all.push_row(&row.values()).unwrap();
+    }
+    all.truncate(100);
+    assert_eq!(all.len(), 3);
+}

@@ -287,7 +287,8 @@ fn write_train(dir: &Path, policy: &str, seed: u64, epochs: u32) {
         final_train_loss: last_train,
         final_val_loss: last_val,
         best_val_loss: last_val,
-        kept_weights: KeepWeights::Ema(0.99),
+        keep_weights: KeepWeights::Ema(0.99),
+        bc_baseline: false,
         // Distinct from every curve value, so the report's column must come from the record.
         kept_val_loss: Some(0.0123 + 1e-4 * seed as f64),
     }

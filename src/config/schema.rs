@@ -707,6 +707,16 @@ pub struct DaggerSection {
     /// false evaluates the BC policy and the last round only (default true).
     #[serde(default = "default_true")]
     pub eval_every_round: bool,
+    /// Also train and evaluate, per goal and seed, a behaviour-cloning policy on as many expert
+    /// labels as the last round's policy saw, all from the `[rollout]` distribution (the fair
+    /// baseline of the learning curve; default false).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub bc_baseline: bool,
+}
+
+/// A switch left off serialises as before it existed: the keys of its section stay.
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 fn default_dagger_episodes() -> u32 {

@@ -196,6 +196,35 @@ impl DatasetWriter {
         Ok(())
     }
 
+    /// Keeps the first `rows` rows in the order the finished file has them (by rollout, stable)
+    /// and drops the rest; a rollout cut short keeps its first rows.
+    pub fn truncate(&mut self, rows: usize) {
+        if rows >= self.len() {
+            return;
+        }
+        let mut keep = vec![false; self.len()];
+        match rollout_order(&self.rollout) {
+            Some(order) => order.iter().take(rows).for_each(|&i| keep[i] = true),
+            None => keep[..rows].iter_mut().for_each(|k| *k = true),
+        }
+        fn filter<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
+            let mut k = keep.iter();
+            v.retain(|_| k.next().copied().unwrap_or(false));
+        }
+        filter(&mut self.rollout, &keep);
+        filter(&mut self.segment, &keep);
+        filter(&mut self.gait, &keep);
+        filter(&mut self.perturbed, &keep);
+        for c in &mut self.floats {
+            filter(c, &keep);
+        }
+        for c in &mut self.contact {
+            filter(c, &keep);
+        }
+        self.rollouts = self.rollout.iter().copied().collect();
+        self.last_rollout = None;
+    }
+
     /// Merges many writers (any order gives the same finished file).
     pub fn merge_all(
         schema: Arc<DatasetSchema>,

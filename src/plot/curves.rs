@@ -27,6 +27,8 @@ pub struct Curve {
     pub color: usize,
     /// Dashed line (validation loss by convention).
     pub dashed: bool,
+    /// A filled circle at every point (a curve of one point shows only this).
+    pub markers: bool,
     /// Points in drawing order; non-finite points (and y ≤ 0 on a log axis) are skipped.
     pub points: Vec<(f64, f64)>,
 }
@@ -246,6 +248,10 @@ where
             .filter(|&(x, y)| x.is_finite() && y.is_finite() && (!fig.log_y || y > 0.0))
             .collect();
         let style = palette_color(c.color).stroke_width(2);
+        if c.markers {
+            let fill = palette_color(c.color).filled();
+            chart.draw_series(pts.iter().map(|&p| Circle::new(p, 5, fill)))?;
+        }
         if c.dashed {
             chart.draw_series(DashedLineSeries::new(pts, 9, 6, style))?;
         } else {

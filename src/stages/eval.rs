@@ -27,7 +27,7 @@ use super::collect::{dataset_gaits, dataset_schema};
 use super::eval_outputs::{pushes_arg, switches_arg, write_eval_outputs, EPISODES_STEM};
 use super::eval_shards::{EvalMerge, Shard};
 use super::robot_inputs::{load_robot, RobotSource};
-use super::rounds::{rounds_of, train_id};
+use super::rounds::{bc_baseline_train_id, has_bc_baseline, rounds_of, train_id};
 use super::table::{episodes_table, load_episodes, Episode};
 use super::train::POLICY_DIR;
 
@@ -40,8 +40,11 @@ enum Driver {
         goal: GoalSpec,
         seed: u64,
         action: ActionKind,
-        /// DAgger round of the policy (0: behaviour cloning).
+        /// DAgger round of the policy (0: behaviour cloning; for the baseline, the round whose
+        /// label count it matches).
         round: u32,
+        /// The DAgger baseline (`[dagger] bc_baseline`).
+        bc_baseline: bool,
     },
 }
 
@@ -92,6 +95,7 @@ impl EvalStage {
             name,
             action,
             round,
+            bc_baseline,
             ..
         } = &driver
         {
@@ -100,6 +104,9 @@ impl EvalStage {
             // Round 0 keeps the key of an experiment without [dagger].
             if *round > 0 {
                 params["round"] = json!(round);
+            }
+            if *bc_baseline {
+                params["bc_baseline"] = json!(true);
             }
         }
         if let Some(shard) = shard {
@@ -266,9 +273,11 @@ impl Stage for EvalStage {
             None => 0..total,
         };
         let specs = &all[range.clone()];
-        let round = match &self.driver {
-            Driver::Policy { round, .. } => *round,
-            Driver::Expert => 0,
+        let (round, bc_baseline) = match &self.driver {
+            Driver::Policy {
+                round, bc_baseline, ..
+            } => (*round, *bc_baseline),
+            Driver::Expert => (0, false),
         };
         let (policy, name, seed) = match &self.driver {
             Driver::Expert => (None, "expert".to_string(), 0u64),
@@ -343,6 +352,7 @@ impl Stage for EvalStage {
                 cmd_direction_deg: spec.direction_deg,
                 switches: switches_arg(&spec.switches),
                 pushes: pushes_arg(&spec.pushes),
+                bc_baseline,
             })
             .collect();
         match self.shard {
@@ -395,11 +405,29 @@ pub fn instances(
                         seed,
                         action: cfg.network.action,
                         round,
+                        bc_baseline: false,
                     };
                     let id = match round {
                         0 => format!("eval/{}/{policy}/seed{seed}", grid.name),
                         r => format!("eval/{}/{policy}/seed{seed}/round{r}", grid.name),
                     };
+                    let after = [train, expert_id.clone()];
+                    push_eval(resolved, grid, driver, &id, &after, Some(seed), &mut out)?;
+                }
+                if has_bc_baseline(resolved, policy) {
+                    let train = bc_baseline_train_id(policy, seed);
+                    if !made.iter().any(|i| i.id == train) {
+                        return Err(format!("eval needs {train}").into());
+                    }
+                    let driver = Driver::Policy {
+                        name: policy.clone(),
+                        goal: goal.clone(),
+                        seed,
+                        action: cfg.network.action,
+                        round: last,
+                        bc_baseline: true,
+                    };
+                    let id = format!("eval/{}/{policy}/seed{seed}/bc_baseline", grid.name);
                     let after = [train, expert_id.clone()];
                     push_eval(resolved, grid, driver, &id, &after, Some(seed), &mut out)?;
                 }

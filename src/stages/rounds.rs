@@ -17,6 +17,22 @@ pub fn train_id(policy: &str, seed: u64, round: u32) -> String {
     }
 }
 
+/// Id of the DAgger baseline's training for goal `policy` and `seed`
+/// (`[dagger] bc_baseline`).
+pub fn bc_baseline_train_id(policy: &str, seed: u64) -> String {
+    format!("train/{policy}/seed{seed}/bc_baseline")
+}
+
+/// Whether goal `policy` gets the DAgger baseline in `resolved`.
+pub fn has_bc_baseline(resolved: &Resolved, policy: &str) -> bool {
+    rounds_of(resolved, policy) > 0
+        && resolved
+            .config
+            .dagger
+            .as_ref()
+            .is_some_and(|d| d.bc_baseline)
+}
+
 /// The rounds goal `policy` gets in `resolved` (0 without `[dagger]` or when it is not listed).
 pub fn rounds_of(resolved: &Resolved, policy: &str) -> u32 {
     match &resolved.config.dagger {

@@ -20,6 +20,7 @@ use crate::policy::{
 };
 
 use super::code_not_run::no_expert_no_physics;
+use super::collect::more::COLLECT_MORE_STAGE;
 use super::collect::DATASET_DIR;
 use super::policy_io::{input_columns, input_layout, output_columns};
 use super::rounds::ROUND_ID_BASE;
@@ -40,6 +41,9 @@ pub struct TrainStage {
     /// DAgger round (0: behaviour cloning on collect alone).
     round: u32,
     init: DaggerInit,
+    /// The DAgger baseline: behaviour cloning on collect and `collect_more`, as many labels as
+    /// round `round`'s policy saw.
+    bc_baseline: bool,
 }
 
 impl TrainStage {
@@ -62,7 +66,23 @@ impl TrainStage {
             seed,
             round: 0,
             init: DaggerInit::Scratch,
+            bc_baseline: false,
         })
+    }
+
+    /// The DAgger baseline for `policy` and `seed`: trained from scratch on collect and the
+    /// `collect_more` dataset upstream, as many labels as round `round`'s policy saw.
+    pub fn bc_baseline(
+        resolved: &Resolved,
+        policy: &str,
+        seed: u64,
+        round: u32,
+    ) -> Result<Self, StageError> {
+        let mut stage = Self::new(resolved, policy, seed)?;
+        stage.round = round;
+        stage.bc_baseline = true;
+        stage.params["bc_baseline"] = json!({ "labels_of_round": round });
+        Ok(stage)
     }
 
     /// The training after DAgger round `round` (≥ 1): on collect and the rounds' data
@@ -92,7 +112,8 @@ impl TrainStage {
         Ok(stage)
     }
 
-    /// The training rows: collect's, then each upstream DAgger round's in upstream order.
+    /// The training rows: collect's, then each upstream DAgger round's (or the baseline's
+    /// extra collect) in upstream order.
     fn training_data(
         &self,
         ctx: &StageContext<'_>,
@@ -105,6 +126,10 @@ impl TrainStage {
             .ok_or("train needs a collect stage upstream")?;
         let mut dirs = vec![collect.dir.join(DATASET_DIR)];
         dirs.extend(ctx.upstream_of("dagger").map(|u| u.dir.join(DATASET_DIR)));
+        dirs.extend(
+            ctx.upstream_of(COLLECT_MORE_STAGE)
+                .map(|u| u.dir.join(DATASET_DIR)),
+        );
         let (mut x, mut y, mut rollout) = (Vec::new(), Vec::new(), Vec::new());
         let (mut n_rows, mut d, mut a) = (0, 0, 0);
         for (i, dir) in dirs.iter().enumerate() {
@@ -189,12 +214,17 @@ impl Stage for TrainStage {
             ..TrainConfig::default()
         };
         let bar = ctx.progress(config.epochs as u64, &format!("epochs ({n_rows} rows)"));
-        let outcome = match (self.init, ctx.upstream_of("train").next()) {
+        let init = if self.bc_baseline {
+            DaggerInit::Scratch
+        } else {
+            self.init
+        };
+        let outcome = match (init, ctx.upstream_of("train").next()) {
             (DaggerInit::FineTune, Some(previous)) => {
                 let from = PolicyCheckpoint::load(&previous.dir.join(POLICY_DIR))?;
                 fine_tune_with_progress(&from, &data, &config, &bar)?
             }
-            (DaggerInit::FineTune, None) if self.round > 0 => {
+            (DaggerInit::FineTune, None) if self.round > 0 && !self.bc_baseline => {
                 return Err("a fine-tuning round needs the previous round's train upstream".into())
             }
             _ => train_with_progress(&data, &layout, &out_layout, &network, &config, &bar)?,
@@ -240,14 +270,16 @@ impl Stage for TrainStage {
             final_train_loss: last.map(|e| e.train_loss),
             final_val_loss: last.and_then(|e| e.val_loss),
             best_val_loss: best_val.is_finite().then_some(best_val),
-            kept_weights: self.train.keep_weights,
+            keep_weights: self.train.keep_weights,
             kept_val_loss: outcome.checkpoint.metadata.kept_val_loss,
+            bc_baseline: self.bc_baseline,
         }
         .write(out)?;
         // The view gets a runnable copy: `gaitlab episode --controller policy --policy <dir>`.
-        let view = match self.round {
-            0 => format!("policies/{}_seed{}", self.policy, self.seed),
-            r => format!("policies/{}_seed{}_round{r}", self.policy, self.seed),
+        let view = match (self.round, self.bc_baseline) {
+            (_, true) => format!("policies/{}_seed{}_bc_baseline", self.policy, self.seed),
+            (0, false) => format!("policies/{}_seed{}", self.policy, self.seed),
+            (r, false) => format!("policies/{}_seed{}_round{r}", self.policy, self.seed),
         };
         // Wall time goes to the manifest (via `show`): outputs are a function of the key alone.
         let mut s = Summary::default()

@@ -43,9 +43,13 @@ pub struct TrainRecord {
     /// Lowest validation loss over the epochs.
     pub best_val_loss: Option<f64>,
     /// Which weights the policy kept (`[train] keep_weights`).
-    pub kept_weights: KeepWeights,
+    pub keep_weights: KeepWeights,
     /// Validation loss of the kept weights (for an average, scored after training).
     pub kept_val_loss: Option<f64>,
+    /// The DAgger baseline (`[dagger] bc_baseline`): behaviour cloning on as many labels as
+    /// round `round`'s policy saw, all from the expert's rollouts.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub bc_baseline: bool,
 }
 
 /// Why a record could not be read or written.
@@ -115,7 +119,8 @@ mod tests {
             final_train_loss: Some(0.1),
             final_val_loss: None,
             best_val_loss: None,
-            kept_weights: KeepWeights::Ema(0.999),
+            keep_weights: KeepWeights::Ema(0.999),
+            bc_baseline: false,
             kept_val_loss: Some(0.2),
         }
     }

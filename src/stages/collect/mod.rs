@@ -5,6 +5,7 @@
 //! `collect.json` (kept/discarded rollout counts by reason, sampled segments).
 
 mod action_noise;
+pub mod more;
 pub(crate) mod recorder;
 mod rollout;
 pub mod segments;

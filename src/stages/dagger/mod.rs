@@ -30,12 +30,13 @@ use crate::sim::{run_episode, EpisodeOptions, Simulator};
 use crate::stages::code_not_run::code_not_run;
 use crate::stages::sim_options::sim_options;
 
+use super::collect::more::CollectMoreStage;
 use super::collect::recorder::Recorder;
 use super::collect::segments::{sample_segments, Segment};
 use super::collect::{DATASET_DIR, STORED_CONTACT_HORIZON};
 use super::eval::{policy_controller, PolicyStart};
 use super::robot_inputs::{load_robot, RobotSource};
-use super::rounds::{rounds_of, train_id, ROUND_ID_BASE};
+use super::rounds::{bc_baseline_train_id, has_bc_baseline, rounds_of, train_id, ROUND_ID_BASE};
 use super::train::{TrainStage, POLICY_DIR};
 
 use driver::DaggerDriver;
@@ -367,6 +368,29 @@ pub fn instances(
                     inst = inst.after(previous);
                 }
                 out.push(inst.seed(seed));
+            }
+            if has_bc_baseline(resolved, policy) {
+                // The baseline: as many labels as the last round's policy saw, from collect alone.
+                let last = train_id(policy, seed, rounds);
+                let more_id = format!("collect_more/{policy}/seed{seed}");
+                out.push(
+                    StageInstance::new(
+                        more_id.clone(),
+                        CollectMoreStage::new(resolved, policy, rounds)?,
+                    )
+                    .after(collect.id.clone())
+                    .after(last)
+                    .seed(seed),
+                );
+                out.push(
+                    StageInstance::new(
+                        bc_baseline_train_id(policy, seed),
+                        TrainStage::bc_baseline(resolved, policy, seed, rounds)?,
+                    )
+                    .after(collect.id.clone())
+                    .after(more_id)
+                    .seed(seed),
+                );
             }
         }
     }

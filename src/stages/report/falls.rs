@@ -103,6 +103,7 @@ mod tests {
             cmd_direction_deg: 0.0,
             switches: String::new(),
             pushes: String::new(),
+            bc_baseline: false,
         }
     }
 

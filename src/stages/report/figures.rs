@@ -435,6 +435,7 @@ impl Drawer<'_> {
                         label: style.label,
                         color: style.color,
                         dashed: false,
+                        markers: false,
                         points,
                     }
                 })
@@ -576,6 +577,7 @@ impl Drawer<'_> {
                     label: format!("{} {what}", style.label),
                     color: style.color,
                     dashed,
+                    markers: false,
                     points: loss,
                 });
             }
@@ -637,9 +639,9 @@ impl Drawer<'_> {
             let mut curves = Vec::new();
             for policy in policies {
                 let style = catalog.style(policy);
-                let points = |pick: fn(&RoundRow) -> f64| -> Vec<(f64, f64)> {
+                let points = |baseline: bool, pick: fn(&RoundRow) -> f64| -> Vec<(f64, f64)> {
                     rows.iter()
-                        .filter(|r| r.policy == policy)
+                        .filter(|r| r.policy == policy && r.bc_baseline == baseline)
                         .map(|r| (r.labels / 1000.0, 100.0 * pick(r)))
                         .collect()
                 };
@@ -647,7 +649,8 @@ impl Drawer<'_> {
                     label: style.label.clone(),
                     color: style.color,
                     dashed: false,
-                    points: points(|r| r.survival.0),
+                    markers: true,
+                    points: points(false, |r| r.survival.0),
                 });
                 let bounds: [fn(&RoundRow) -> f64; 2] = [|r| r.survival.1, |r| r.survival.2];
                 for bound in bounds {
@@ -655,7 +658,19 @@ impl Drawer<'_> {
                         label: format!("{} 95 % interval", style.label),
                         color: style.color,
                         dashed: true,
-                        points: points(bound),
+                        markers: false,
+                        points: points(false, bound),
+                    });
+                }
+                let baseline = points(true, |r| r.survival.0);
+                if !baseline.is_empty() {
+                    // One point: BC on the last round's label count, from collect alone.
+                    curves.push(Curve {
+                        label: format!("{} BC on as many labels", style.label),
+                        color: style.color,
+                        dashed: true,
+                        markers: true,
+                        points: baseline,
                     });
                 }
             }
@@ -676,7 +691,8 @@ impl Drawer<'_> {
                     caption: format!(
                         "Grid `{grid}`: survival per DAgger round against the expert labels the \
                          round's policy was trained on (mean over seeds and episodes; dashed: \
-                         95 % interval)."
+                         95 % interval; a lone point: behaviour cloning on as many labels from \
+                         collect alone, when `[dagger] bc_baseline` is on)."
                     ),
                     files: self.relative(&written),
                 }),

@@ -191,6 +191,7 @@ mod tests {
             cmd_direction_deg: dir,
             switches: String::new(),
             pushes: String::new(),
+            bc_baseline: false,
         }
     }
 

@@ -340,7 +340,9 @@ fn dagger_rounds(md: &mut String, c: &ReportContent<'_>) {
         "## DAgger rounds\n\nRound 0 is the behaviour-cloning policy; round k was trained on \
          collect and the expert's labels of the states rounds 1..k's policies visited. The \
          tables above and the figures show each policy's last round. Expert labels: training \
-         rows, mean over seeds; brackets: {:.0} % intervals over seeds and episodes.\n",
+         rows, mean over seeds; brackets: {:.0} % intervals over seeds and episodes. `BC k`: \
+         the baseline of `[dagger] bc_baseline`, behaviour cloning from scratch on as many \
+         expert labels as round k's policy, all from collect's distribution.\n",
         100.0 * LEVEL
     );
     let _ = writeln!(
@@ -359,7 +361,10 @@ fn dagger_rounds(md: &mut String, c: &ReportContent<'_>) {
             "| {} | {} | {} | {} | {} | {} | {} |",
             cell(&r.grid),
             cell(&c.catalog.style(&r.policy).label),
-            r.round,
+            match r.bc_baseline {
+                false => r.round.to_string(),
+                true => format!("BC {}", r.round),
+            },
             labels,
             r.n_episodes,
             with_interval(r.survival.0, r.survival.1, r.survival.2, 100.0, 1),

@@ -36,6 +36,8 @@ pub struct TrainingRun {
     pub epochs: Vec<EpochLoss>,
     /// Validation loss of the weights the policy kept (an average's is no epoch's).
     pub kept_val_loss: Option<f64>,
+    /// The DAgger baseline (`[dagger] bc_baseline`): BC on as many labels as round `round`.
+    pub bc_baseline: bool,
 }
 
 impl TrainingRun {
@@ -67,6 +69,7 @@ pub fn load_training_run(dir: &Path) -> Result<TrainingRun, ReportError> {
         rows: record.rows,
         epochs,
         kept_val_loss: record.kept_val_loss,
+        bc_baseline: record.bc_baseline,
     })
 }
 
@@ -81,6 +84,7 @@ pub fn load_training_runs(dirs: &[PathBuf]) -> Result<Vec<TrainingRun>, ReportEr
             .cmp(&b.policy)
             .then(a.seed.cmp(&b.seed))
             .then(a.round.cmp(&b.round))
+            .then(a.bc_baseline.cmp(&b.bc_baseline))
     });
     Ok(runs)
 }

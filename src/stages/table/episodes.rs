@@ -63,6 +63,9 @@ pub struct Episode {
     /// The episode's pushes as `gaitlab episode --push` items (`link:t:fx,fy,fz:duration`),
     /// separated by spaces; empty without pushes.
     pub pushes: String,
+    /// The DAgger baseline's episode (`[dagger] bc_baseline`; `round` is the round whose label
+    /// count its policy matches).
+    pub bc_baseline: bool,
 }
 
 impl Episode {
@@ -136,6 +139,12 @@ pub fn read_episode_table(path: &Path) -> Result<Vec<Episode>, TableError> {
     };
     let switches = schedule("switches")?;
     let pushes = schedule("pushes")?;
+    // Tables written before the DAgger baseline existed have none.
+    let bc_baseline = if t.has_column("bc_baseline") {
+        t.bools("bc_baseline")?
+    } else {
+        vec![false; t.height()]
+    };
     let bad = |row: usize, column: &str, message: String| t.bad_value(row, column, message);
     let mut out = Vec::with_capacity(t.height());
     for i in 0..t.height() {
@@ -180,6 +189,7 @@ pub fn read_episode_table(path: &Path) -> Result<Vec<Episode>, TableError> {
             cmd_direction_deg: cmd_direction_deg[i],
             switches: switches[i].clone(),
             pushes: pushes[i].clone(),
+            bc_baseline: bc_baseline[i],
         });
     }
     Ok(out)
@@ -223,4 +233,5 @@ pub fn episodes_table(episodes: &[Episode]) -> Table {
         .column("cmd_direction_deg", f(|e| e.cmd_direction_deg))
         .column("switches", s(|e| &e.switches))
         .column("pushes", s(|e| &e.pushes))
+        .column("bc_baseline", b(|e| e.bc_baseline))
 }

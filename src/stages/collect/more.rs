@@ -1,0 +1,157 @@
+//! More behaviour-cloning data for the DAgger baseline (`[dagger] bc_baseline = true`):
+//! `collect_more/<goal>/seed<s>` runs further nominal rollouts of the `[rollout]` distribution,
+//! numbered after collect's so no rollout id repeats, until collect's rows plus its own equal
+//! the expert labels the last DAgger round's policy was trained on, cut to that count exactly.
+//! The baseline policy then trains on collect and this dataset: as many labels as DAgger, all
+//! from the expert's own rollouts.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use rayon::prelude::*;
+use serde_json::json;
+
+use crate::config::Resolved;
+use crate::dataset::DatasetWriter;
+use crate::engine::stage::{Stage, StageContext, StageError, Summary};
+use crate::stages::code_not_run::code_not_run;
+use crate::stages::train_record::TrainRecord;
+
+use super::rollout::{run_rollout, RolloutContext};
+use super::{dataset_schema, CollectStage, DATASET_DIR, STORED_CONTACT_HORIZON, TARGET_BATCH};
+
+/// Stage name of the extra data.
+pub const COLLECT_MORE_STAGE: &str = "collect_more";
+
+/// Nominal rollouts one extension may run, as a multiple of collect's: a bound that only a
+/// distribution losing nearly every rollout reaches.
+const MAX_ROLLOUT_FACTOR: u32 = 50;
+
+/// The extra rollouts of one goal and seed's baseline.
+pub struct CollectMoreStage {
+    base: CollectStage,
+    params: serde_json::Value,
+}
+
+impl CollectMoreStage {
+    /// The extension for goal `policy`, sized by its training after round `round`.
+    pub fn new(resolved: &Resolved, policy: &str, round: u32) -> Result<Self, StageError> {
+        let base = CollectStage::from_resolved(resolved)?;
+        let mut params = base.params.clone();
+        params["labels_of"] = json!({ "policy": policy, "round": round });
+        Ok(Self { base, params })
+    }
+}
+
+/// `collect.json`'s row and nominal rollout counts.
+fn collect_counts(dir: &Path) -> Result<(u64, u32), StageError> {
+    let path = dir.join("collect.json");
+    let info: serde_json::Value = serde_json::from_slice(&std::fs::read(&path)?)?;
+    let rows = info["rows"].as_u64();
+    let nominal = info["nominal_rollouts"]
+        .as_u64()
+        .and_then(|n| u32::try_from(n).ok());
+    match (rows, nominal) {
+        (Some(r), Some(n)) => Ok((r, n)),
+        _ => Err(format!(
+            "{}: expected `rows` and `nominal_rollouts`; rerun its collect stage",
+            path.display()
+        )
+        .into()),
+    }
+}
+
+impl Stage for CollectMoreStage {
+    fn name(&self) -> &str {
+        COLLECT_MORE_STAGE
+    }
+
+    fn version(&self) -> u32 {
+        1
+    }
+
+    fn params(&self) -> serde_json::Value {
+        self.params.clone()
+    }
+
+    fn modules(&self) -> Vec<String> {
+        // The engine derives every file this one reaches (engine::source_graph).
+        vec![file!().to_string()]
+    }
+
+    fn modules_not_run(&self) -> Vec<String> {
+        code_not_run(&self.base.expert, &self.base.sim)
+    }
+
+    fn run(&self, ctx: &StageContext<'_>, out: &Path) -> Result<Summary, StageError> {
+        let collect = ctx
+            .upstream_of("collect")
+            .next()
+            .ok_or("collect_more needs collect upstream")?;
+        let train = ctx
+            .upstream_of("train")
+            .next()
+            .ok_or("collect_more needs the last DAgger round's train upstream")?;
+        let (collect_rows, first) = collect_counts(&collect.dir)?;
+        let labels = TrainRecord::read(&train.dir)?.rows;
+        let target = labels.saturating_sub(collect_rows) as usize;
+        if target == 0 {
+            return Err(format!(
+                "collect_more: the last round's policy saw {labels} labels, collect alone has \
+                 {collect_rows}: there is nothing to add for the baseline"
+            )
+            .into());
+        }
+        let base = &self.base;
+        let desc = Arc::new(base.robot.load()?);
+        let schema = Arc::new(dataset_schema(&desc, &base.gaits, &base.extra_blocks)?);
+        let rctx = RolloutContext {
+            desc,
+            expert: base.expert.clone(),
+            rollout: base.rollout.clone(),
+            sim: base.sim.clone(),
+            schema: schema.clone(),
+            contact_horizon: STORED_CONTACT_HORIZON,
+        };
+        let last = first.saturating_add(first.max(1).saturating_mul(MAX_ROLLOUT_FACTOR));
+        let bar = ctx.progress(target as u64, "rows");
+        // Fixed batches in index order: where collection stops does not depend on threads.
+        let (mut parts, mut rows, mut next) = (Vec::new(), 0usize, first);
+        while rows < target && next < last {
+            let end = next.saturating_add(TARGET_BATCH).min(last);
+            let batch: Vec<Result<super::rollout::RolloutResult, String>> = (next..end)
+                .into_par_iter()
+                .map(|i| run_rollout(&rctx, i, super::super::item_seed(ctx.draw_key, i as u64)))
+                .collect();
+            for r in batch {
+                let r = r?;
+                rows += r.writer.len();
+                parts.push(r.writer);
+            }
+            bar.set_position(rows.min(target) as u64);
+            next = end;
+        }
+        bar.finish_and_clear();
+        if rows < target {
+            return Err(format!(
+                "collect_more: {} nominal rollouts gave {rows} of the {target} rows needed",
+                last - first
+            )
+            .into());
+        }
+        let mut writer = DatasetWriter::merge_all(schema, parts)?;
+        writer.truncate(target);
+        let written = writer.finish(&out.join(DATASET_DIR))?;
+        std::fs::write(
+            out.join("collect_more.json"),
+            serde_json::to_vec_pretty(&json!({
+                "rows": written.rows,
+                "collect_rows": collect_rows,
+                "labels_matched": labels,
+                "first_rollout": first,
+                "nominal_rollouts": next - first,
+            }))?,
+        )?;
+        Ok(Summary::default().metric("rows", written.rows as f64))
+    }
+}
