@@ -51,4 +51,7 @@ pub enum PolicyError {
     /// The rayon thread pool for training could not be built.
     #[error("training thread pool: {0}")]
     ThreadPool(String),
+    /// A state the training code rules out was reached: a gaitlab bug, not a bad input.
+    #[error("internal error (please report it): {0}")]
+    Internal(String),
 }

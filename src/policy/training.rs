@@ -767,14 +767,14 @@ fn train_in_pool(
         KeepWeights::BestValidation => {
             // validate() demands a validation split, so every epoch was scored.
             let w = best_weights.ok_or_else(|| {
-                PolicyError::Backend("best_validation kept no weights: no epoch was scored".into())
+                PolicyError::Internal("best_validation kept no weights: no epoch was scored".into())
             })?;
             (w, best_val_loss)
         }
         KeepWeights::Ema(_) => {
             let average = net
                 .average_weights()?
-                .ok_or_else(|| PolicyError::Backend("the weight average was not kept".into()))?;
+                .ok_or_else(|| PolicyError::Internal("the weight average was not kept".into()))?;
             // The average is a network no epoch evaluated: score it on the same split.
             let kept_val_loss = if split.val_rows.is_empty() {
                 None
