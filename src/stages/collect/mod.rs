@@ -156,16 +156,8 @@ impl Stage for CollectStage {
     }
 
     fn run(&self, ctx: &StageContext<'_>, out: &Path) -> Result<Summary, StageError> {
-        let desc = Arc::new(self.robot.load()?);
-        let schema = Arc::new(dataset_schema(&desc, &self.gaits, &self.extra_blocks)?);
-        let rctx = RolloutContext {
-            desc,
-            expert: self.expert.clone(),
-            rollout: self.rollout.clone(),
-            sim: self.sim.clone(),
-            schema: schema.clone(),
-            contact_horizon: STORED_CONTACT_HORIZON,
-        };
+        let rctx = self.rollout_context()?;
+        let schema = rctx.schema.clone();
         let n = self.rollout.n_rollouts;
         let bar = ctx.progress(n as u64, "rollouts");
         let start = std::time::Instant::now();
@@ -177,24 +169,7 @@ impl Stage for CollectStage {
         let results: Vec<Result<rollout::RolloutResult, String>> = match self.rollout.target_samples
         {
             None => (0..n).into_par_iter().map(run).collect(),
-            Some(target) => {
-                // Fixed batches in index order: where collection stops does not depend on threads.
-                let mut all = Vec::new();
-                let mut rows = 0u64;
-                let mut next = 0u32;
-                while next < n && rows < target {
-                    let end = (next + TARGET_BATCH).min(n);
-                    let batch: Vec<_> = (next..end).into_par_iter().map(run).collect();
-                    rows += batch
-                        .iter()
-                        .filter_map(|r| r.as_ref().ok())
-                        .map(|r| r.writer.len() as u64)
-                        .sum::<u64>();
-                    all.extend(batch);
-                    next = end;
-                }
-                all
-            }
+            Some(target) => rollouts_towards(&run, 0..n, target),
         };
         bar.finish_and_clear();
         let mut kept = 0usize;
@@ -239,6 +214,46 @@ impl Stage for CollectStage {
             .metric("wall_s", start.elapsed().as_secs_f64())
             .publish("collect.json", "collect.json"))
     }
+}
+
+impl CollectStage {
+    /// What every rollout of this stage runs with: the robot, expert, distribution and schema.
+    fn rollout_context(&self) -> Result<RolloutContext, StageError> {
+        let desc = Arc::new(self.robot.load()?);
+        let schema = Arc::new(dataset_schema(&desc, &self.gaits, &self.extra_blocks)?);
+        Ok(RolloutContext {
+            desc,
+            expert: self.expert.clone(),
+            rollout: self.rollout.clone(),
+            sim: self.sim.clone(),
+            schema,
+            contact_horizon: STORED_CONTACT_HORIZON,
+        })
+    }
+}
+
+/// Runs the rollouts of `indices` in fixed batches of [`TARGET_BATCH`], in index order, until
+/// the kept rows reach `target`: where collection stops does not depend on threads.
+fn rollouts_towards(
+    run: &(dyn Fn(u32) -> Result<rollout::RolloutResult, String> + Sync),
+    indices: std::ops::Range<u32>,
+    target: u64,
+) -> Vec<Result<rollout::RolloutResult, String>> {
+    let mut all = Vec::new();
+    let mut rows = 0u64;
+    let mut next = indices.start;
+    while next < indices.end && rows < target {
+        let end = next.saturating_add(TARGET_BATCH).min(indices.end);
+        let batch: Vec<_> = (next..end).into_par_iter().map(run).collect();
+        rows += batch
+            .iter()
+            .filter_map(|r| r.as_ref().ok())
+            .map(|r| r.writer.len() as u64)
+            .sum::<u64>();
+        all.extend(batch);
+        next = end;
+    }
+    all
 }
 
 /// The pipeline factory: one collect instance per experiment.

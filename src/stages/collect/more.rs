@@ -6,9 +6,7 @@
 //! from the expert's own rollouts.
 
 use std::path::Path;
-use std::sync::Arc;
 
-use rayon::prelude::*;
 use serde_json::json;
 
 use crate::config::Resolved;
@@ -17,8 +15,8 @@ use crate::engine::stage::{Stage, StageContext, StageError, Summary};
 use crate::stages::code_not_run::code_not_run;
 use crate::stages::train_record::TrainRecord;
 
-use super::rollout::{run_rollout, RolloutContext};
-use super::{dataset_schema, CollectStage, DATASET_DIR, STORED_CONTACT_HORIZON, TARGET_BATCH};
+use super::rollout::run_rollout;
+use super::{rollouts_towards, CollectStage, DATASET_DIR};
 
 /// Stage name of the extra data.
 pub const COLLECT_MORE_STAGE: &str = "collect_more";
@@ -102,40 +100,26 @@ impl Stage for CollectMoreStage {
             )
             .into());
         }
-        let base = &self.base;
-        let desc = Arc::new(base.robot.load()?);
-        let schema = Arc::new(dataset_schema(&desc, &base.gaits, &base.extra_blocks)?);
-        let rctx = RolloutContext {
-            desc,
-            expert: base.expert.clone(),
-            rollout: base.rollout.clone(),
-            sim: base.sim.clone(),
-            schema: schema.clone(),
-            contact_horizon: STORED_CONTACT_HORIZON,
-        };
+        let rctx = self.base.rollout_context()?;
+        let schema = rctx.schema.clone();
         let last = first.saturating_add(first.max(1).saturating_mul(MAX_ROLLOUT_FACTOR));
-        let bar = ctx.progress(target as u64, "rows");
-        // Fixed batches in index order: where collection stops does not depend on threads.
-        let (mut parts, mut rows, mut next) = (Vec::new(), 0usize, first);
-        while rows < target && next < last {
-            let end = next.saturating_add(TARGET_BATCH).min(last);
-            let batch: Vec<Result<super::rollout::RolloutResult, String>> = (next..end)
-                .into_par_iter()
-                .map(|i| run_rollout(&rctx, i, super::super::item_seed(ctx.draw_key, i as u64)))
-                .collect();
-            for r in batch {
-                let r = r?;
-                rows += r.writer.len();
-                parts.push(r.writer);
-            }
-            bar.set_position(rows.min(target) as u64);
-            next = end;
-        }
+        let bar = ctx.progress(u64::from(last - first), "rollouts at most");
+        let run = |i: u32| {
+            let r = run_rollout(&rctx, i, super::super::item_seed(ctx.draw_key, i as u64));
+            bar.inc(1);
+            r
+        };
+        let results = rollouts_towards(&run, first..last, target as u64);
         bar.finish_and_clear();
+        let ran = results.len() as u32;
+        let parts = results
+            .into_iter()
+            .map(|r| r.map(|r| r.writer))
+            .collect::<Result<Vec<_>, _>>()?;
+        let rows: usize = parts.iter().map(DatasetWriter::len).sum();
         if rows < target {
             return Err(format!(
-                "collect_more: {} nominal rollouts gave {rows} of the {target} rows needed",
-                last - first
+                "collect_more: {ran} nominal rollouts gave {rows} of the {target} rows needed"
             )
             .into());
         }
@@ -149,7 +133,7 @@ impl Stage for CollectMoreStage {
                 "collect_rows": collect_rows,
                 "labels_matched": labels,
                 "first_rollout": first,
-                "nominal_rollouts": next - first,
+                "nominal_rollouts": ran,
             }))?,
         )?;
         Ok(Summary::default().metric("rows", written.rows as f64))
