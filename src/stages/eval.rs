@@ -394,8 +394,22 @@ pub fn instances(
                 .filter(|r| *r == 0 || *r == last || every)
                 .collect();
             for &seed in &cfg.experiment.seeds {
-                for &round in &rounds {
-                    let train = train_id(policy, seed, round);
+                // (train instance, eval id, round, baseline) of every policy this seed evaluates.
+                let mut policies: Vec<(String, String, u32, bool)> = rounds
+                    .iter()
+                    .map(|&round| {
+                        let id = match round {
+                            0 => format!("eval/{}/{policy}/seed{seed}", grid.name),
+                            r => format!("eval/{}/{policy}/seed{seed}/round{r}", grid.name),
+                        };
+                        (train_id(policy, seed, round), id, round, false)
+                    })
+                    .collect();
+                if has_bc_baseline(resolved, policy) {
+                    let id = format!("eval/{}/{policy}/seed{seed}/bc_baseline", grid.name);
+                    policies.push((bc_baseline_train_id(policy, seed), id, last, true));
+                }
+                for (train, id, round, bc_baseline) in policies {
                     if !made.iter().any(|i| i.id == train) {
                         return Err(format!("eval needs {train}").into());
                     }
@@ -405,29 +419,8 @@ pub fn instances(
                         seed,
                         action: cfg.network.action,
                         round,
-                        bc_baseline: false,
+                        bc_baseline,
                     };
-                    let id = match round {
-                        0 => format!("eval/{}/{policy}/seed{seed}", grid.name),
-                        r => format!("eval/{}/{policy}/seed{seed}/round{r}", grid.name),
-                    };
-                    let after = [train, expert_id.clone()];
-                    push_eval(resolved, grid, driver, &id, &after, Some(seed), &mut out)?;
-                }
-                if has_bc_baseline(resolved, policy) {
-                    let train = bc_baseline_train_id(policy, seed);
-                    if !made.iter().any(|i| i.id == train) {
-                        return Err(format!("eval needs {train}").into());
-                    }
-                    let driver = Driver::Policy {
-                        name: policy.clone(),
-                        goal: goal.clone(),
-                        seed,
-                        action: cfg.network.action,
-                        round: last,
-                        bc_baseline: true,
-                    };
-                    let id = format!("eval/{}/{policy}/seed{seed}/bc_baseline", grid.name);
                     let after = [train, expert_id.clone()];
                     push_eval(resolved, grid, driver, &id, &after, Some(seed), &mut out)?;
                 }
