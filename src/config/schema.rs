@@ -796,6 +796,25 @@ impl Sweep {
             }
         }
     }
+
+    /// How many values [`Sweep::values`] gives, without making them (a sweep not yet validated
+    /// may name billions; saturates at `usize::MAX`).
+    pub fn count(&self) -> usize {
+        match self {
+            Sweep::List(v) => v.len(),
+            Sweep::Range { from, to, step } => {
+                if step.is_nan() || *step <= 0.0 || to < from {
+                    return 0;
+                }
+                let n = ((to - from) / step + 1e-3).floor();
+                if n.is_finite() && n < usize::MAX as f64 {
+                    (n as usize).saturating_add(1)
+                } else {
+                    usize::MAX
+                }
+            }
+        }
+    }
 }
 
 impl Default for Sweep {
@@ -953,16 +972,19 @@ impl EvalGrid {
         }
     }
 
-    /// Episodes of the grid: gaits × commands × episodes per cell.
+    /// Episodes of the grid: gaits × commands × episodes per cell (saturating, so that an
+    /// unvalidated grid cannot overflow).
     pub fn episode_count(&self) -> usize {
-        let commands = match self.axes() {
-            CommandAxes::Cartesian { vx, vy } => vx.len() * vy.len(),
-            CommandAxes::Polar {
-                speed,
-                direction_deg,
-            } => speed.len() * direction_deg.len(),
+        let count = |s: &Option<Sweep>| s.as_ref().map_or(1, Sweep::count);
+        let commands = if self.is_polar() {
+            count(&self.speed).saturating_mul(count(&self.direction_deg))
+        } else {
+            count(&self.vx).saturating_mul(count(&self.vy))
         };
-        self.gaits.len() * commands * self.episodes_per_cell as usize
+        self.gaits
+            .len()
+            .saturating_mul(commands)
+            .saturating_mul(self.episodes_per_cell as usize)
     }
 
     /// Writes the documented default `[0.0]` into an omitted `vx`/`vy` of a cartesian grid, so
