@@ -220,9 +220,9 @@ impl DfdxMlp {
             adam_update(adam, *step, b, &mut grads, moment1, moment2)?;
         }
         if let Some(average) = self.average.as_mut() {
-            // Both factors in f32, the tensors' type: from the ninth step on, d ≥ 0.5, so
-            // 1 − d is exact and the pair sums to exactly one; in the first eight steps of
-            // the warm-up the sum is within one f32 rounding of one.
+            // Both factors in f32, the tensors' type: while d ≥ 0.5 (from the ninth step on,
+            // for a decay of at least 0.5) 1 − d is exact and the pair sums to exactly one;
+            // below 0.5 (the warm-up's first eight steps) the sum is within one f32 rounding.
             let d = average.next_decay() as f32;
             let (keep, take) = (f64::from(d), f64::from(1.0 - d));
             for ((aw, ab), (w, b)) in average.layers.iter_mut().zip(&self.layers) {
