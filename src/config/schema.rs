@@ -707,6 +707,16 @@ pub struct DaggerSection {
     /// false evaluates the BC policy and the last round only (default true).
     #[serde(default = "default_true")]
     pub eval_every_round: bool,
+    /// Also train and evaluate, per goal and seed, a behaviour-cloning policy on as many expert
+    /// labels as the last round's policy saw, all from the `[rollout]` distribution (the fair
+    /// baseline of the learning curve; default false).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub bc_baseline: bool,
+}
+
+/// A switch left off serialises as before it existed: the keys of its section stay.
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 fn default_dagger_episodes() -> u32 {
@@ -783,6 +793,25 @@ impl Sweep {
                 }
                 let n = ((to - from) / step + 1e-3).floor() as usize;
                 (0..=n).map(|i| from + i as f64 * step).collect()
+            }
+        }
+    }
+
+    /// How many values [`Sweep::values`] gives, without making them (a sweep not yet validated
+    /// may name billions; saturates at `usize::MAX`).
+    pub fn count(&self) -> usize {
+        match self {
+            Sweep::List(v) => v.len(),
+            Sweep::Range { from, to, step } => {
+                if step.is_nan() || *step <= 0.0 || to < from {
+                    return 0;
+                }
+                let n = ((to - from) / step + 1e-3).floor();
+                if n.is_finite() && n < usize::MAX as f64 {
+                    (n as usize).saturating_add(1)
+                } else {
+                    usize::MAX
+                }
             }
         }
     }
@@ -887,6 +916,19 @@ pub struct EvalGrid {
     /// Episodes per grid cell (default 1).
     #[serde(default = "default_episodes_per_cell")]
     pub episodes_per_cell: u32,
+    /// Stages the grid's episodes are split over per controller, merged into one table
+    /// byte-identical to the unsharded one (default 1: no split).
+    #[serde(default = "default_shards", skip_serializing_if = "is_one_shard")]
+    pub shards: u32,
+}
+
+fn default_shards() -> u32 {
+    1
+}
+
+/// An unsharded grid serialises as it did before `shards` existed: its keys stay.
+fn is_one_shard(shards: &u32) -> bool {
+    *shards == 1
 }
 
 /// The command axes of an `[[eval]]` grid, each expanded to its values.
@@ -928,6 +970,21 @@ impl EvalGrid {
                 vy: values(&self.vy),
             }
         }
+    }
+
+    /// Episodes of the grid: gaits × commands × episodes per cell (saturating, so that an
+    /// unvalidated grid cannot overflow).
+    pub fn episode_count(&self) -> usize {
+        let count = |s: &Option<Sweep>| s.as_ref().map_or(1, Sweep::count);
+        let commands = if self.is_polar() {
+            count(&self.speed).saturating_mul(count(&self.direction_deg))
+        } else {
+            count(&self.vx).saturating_mul(count(&self.vy))
+        };
+        self.gaits
+            .len()
+            .saturating_mul(commands)
+            .saturating_mul(self.episodes_per_cell as usize)
     }
 
     /// Writes the documented default `[0.0]` into an omitted `vx`/`vy` of a cartesian grid, so
