@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use gaitlab::dataset::Dataset;
+use gaitlab::eval::{policy_controller, PolicyStart};
 use gaitlab::expert::{build_expert, Expert};
 use gaitlab::policy::ActionKind;
 use gaitlab::policy::Policy;
@@ -15,7 +16,7 @@ use gaitlab::sim::{
     run_episode, Actuation, Controller, EpisodeOptions, RobotState, SimOptions, Simulator,
     TerminationLimits,
 };
-use gaitlab::stages::eval::{policy_controller, PolicyStart};
+use gaitlab::stages::collect::dataset_schema;
 use gaitlab::stages::rounds::ROUND_ID_BASE;
 use gaitlab::stages::sim_options::sim_options;
 
@@ -170,7 +171,7 @@ fn dagger_rounds_label_the_policys_own_states_with_the_experts_actions() {
         policy,
         &blocks,
         ActionKind::Pd,
-        &gaits,
+        &dataset_schema(&desc, &gaits, &blocks).expect("schema"),
         &start,
     )
     .expect("policy controller");

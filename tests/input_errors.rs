@@ -59,8 +59,23 @@ fn an_unknown_robot_or_eval_gait_fails_at_plan_naming_the_key() {
         err.contains("robot.name") && err.contains("robots/spot") && err.contains("--set"),
         "{err}"
     );
-    // A copy of smoke.toml whose grid names a gait the rollouts never collect.
     let tmp = tempfile::tempdir().unwrap();
+    // In a file, the error quotes the line with a caret under the name and lists the robots.
+    let spot = tmp.path().join("spot.toml");
+    std::fs::write(
+        &spot,
+        format!("extends = {smoke:?}\n\n[robot]\nname = \"spot\"\n"),
+    )
+    .unwrap();
+    let err = cli(&["plan", spot.to_str().unwrap()]).expect_err("no robot spot");
+    assert!(
+        err.contains("spot.toml:4:")
+            && err.contains("name = \"spot\"")
+            && err.contains("^^^^^^")
+            && err.contains("bolt, go2"),
+        "{err}"
+    );
+    // A copy of smoke.toml whose grid names a gait the rollouts never collect.
     for f in ["smoke.toml", "quadruped_base.toml"] {
         let text = std::fs::read_to_string(root().join("experiments").join(f)).unwrap();
         std::fs::write(

@@ -1,5 +1,6 @@
-//! The native physics backend: standing, landing, friction, free-flight momentum, agreement with
-//! rapier in the air, determinism, and both experts walking on it.
+//! The native physics backend: standing, landing, friction, inclines, free-flight momentum (with
+//! and without gravity), agreement with rapier in the air, determinism, and both experts walking
+//! on it.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -194,11 +195,23 @@ fn flight_start(desc: &RobotDescription) -> (DVector<f64>, DVector<f64>) {
 
 /// Go2 swinging its legs in the air (no ground, no stops) for `seconds` at step `dt`.
 fn fly(desc: &Arc<RobotDescription>, backend: Backend, seconds: f64, dt: f64) -> Simulator {
+    fly_under(desc, backend, seconds, dt, SimOptions::default().gravity)
+}
+
+/// [`fly`] under a chosen gravity.
+fn fly_under(
+    desc: &Arc<RobotDescription>,
+    backend: Backend,
+    seconds: f64,
+    dt: f64,
+    gravity: [f64; 3],
+) -> Simulator {
     let opts = SimOptions {
         backend,
         dt,
         ground: false,
         joint_limits: false,
+        gravity,
         ..SimOptions::default()
     };
     let mut sim = Simulator::new(desc.clone(), opts).unwrap();
@@ -241,6 +254,116 @@ fn in_free_flight_momentum_follows_gravity_alone_to_first_order_in_dt() {
         p2 < 0.6 * p1 && l2 < 0.6 * l1,
         "no first-order convergence: {p1} -> {p2}, {l1} -> {l2}"
     );
+}
+
+#[test]
+fn without_gravity_internal_torques_leave_momentum_unchanged() {
+    let desc = robot("go2");
+    let (q0, v0) = flight_start(&desc);
+    let (p0, l0) = momentum(&desc, &q0, &v0);
+    let seconds = 2.0;
+    let drift = |dt: f64| {
+        let sim = fly_under(&desc, Backend::Native, seconds, dt, [0.0; 3]);
+        let s = sim.state();
+        let (p, l) = momentum(&desc, &s.q, &s.v);
+        ((p - p0).norm() / seconds, (l - l0).norm() / seconds)
+    };
+    let (p1, l1) = drift(1e-3);
+    let (p2, l2) = drift(5e-4);
+    eprintln!("zero-g momentum drift per second at 1 ms {p1:.2e} / {l1:.2e}, at 0.5 ms {p2:.2e} / {l2:.2e}");
+    let m = desc.model.total_mass();
+    // The legs swing 0.3 rad at 2 Hz under PD torques of tens of N m; what is left is the
+    // integrator's O(dt) error, two to three orders below the momentum the swing moves around.
+    assert!(
+        p1 < 1e-3 * m && l1 < 1e-3,
+        "at 1 ms: {p1} kg m/s and {l1} kg m²/s per second"
+    );
+    assert!(
+        p2 < 0.6 * p1 && l2 < 0.6 * l1,
+        "no first-order convergence: {p1} -> {p2}, {l1} -> {l2}"
+    );
+}
+
+/// What Go2, held standing while gravity leans `tan_theta` off the vertical along +x (the ground
+/// tilted by θ), does over t ∈ [1, 2] s, once the stand has settled onto the slope.
+struct InclineRun {
+    /// Mean acceleration of the centre of mass along the slope, in g: the change of total
+    /// momentum over the window, which is what the external forces did, however the body sways.
+    acceleration: f64,
+    /// How far foot 0 moved along the slope, m.
+    foot_travel: f64,
+    /// Mean total normal force of the feet over m g cos θ.
+    normal_over_weight: f64,
+}
+
+fn on_incline(desc: &Arc<RobotDescription>, friction: f64, tan_theta: f64) -> InclineRun {
+    let theta = tan_theta.atan();
+    let g = 9.81;
+    let opts = SimOptions {
+        friction: Some(friction),
+        gravity: [g * theta.sin(), 0.0, -g * theta.cos()],
+        ..native()
+    };
+    let mut sim = Simulator::new(desc.clone(), opts).unwrap();
+    let mut ctrl = PdHoldController::stand(desc);
+    let mut cmd = vec![0.0; desc.model.n_joints()];
+    let m = desc.model.total_mass();
+    let (mut p, mut foot, mut normal) = (Vec::new(), Vec::new(), 0.0);
+    for k in 0..=2000 {
+        let s = sim.state().clone();
+        if k == 1000 || k == 2000 {
+            p.push(momentum(desc, &s.q, &s.v).0.x);
+            foot.push(s.foot_pos[0].x);
+        }
+        if k >= 1000 {
+            normal += s.contact_force.iter().sum::<f64>() / 1001.0;
+        }
+        ctrl.act(&s, &mut cmd).unwrap();
+        sim.step(&cmd).unwrap();
+    }
+    InclineRun {
+        acceleration: (p[1] - p[0]) / m / g,
+        foot_travel: foot[1] - foot[0],
+        normal_over_weight: normal / (m * g * theta.cos()),
+    }
+}
+
+#[test]
+fn on_an_incline_it_sticks_below_the_friction_angle_and_slides_at_the_coulomb_rate_above() {
+    let desc = robot("go2");
+    // A low μ keeps the stand upright while it slides (in the sliding frame the load leans by
+    // atan μ), so only the feet touch and Coulomb's law is the whole answer.
+    let mu = 0.15;
+    let stick = on_incline(&desc, mu, 0.5 * mu);
+    eprintln!(
+        "tan θ = μ/2: {:.2e} g, foot moved {:.2e} m",
+        stick.acceleration, stick.foot_travel
+    );
+    assert!(
+        stick.foot_travel.abs() < 1e-3 && stick.acceleration.abs() < 1e-3,
+        "below tan θ = μ: feet moved {} m, accelerating at {} g",
+        stick.foot_travel,
+        stick.acceleration
+    );
+    for tan_theta in [1.5 * mu, 3.0 * mu] {
+        let theta: f64 = tan_theta.atan();
+        let expected = theta.sin() - mu * theta.cos();
+        let run = on_incline(&desc, mu, tan_theta);
+        eprintln!(
+            "tan θ = {tan_theta:.3}: {:.4} g against {expected:.4} g, slid {:.3} m, N / mg cos θ = {:.4}",
+            run.acceleration, run.foot_travel, run.normal_over_weight
+        );
+        assert!(
+            (run.normal_over_weight - 1.0).abs() < 0.01,
+            "tan θ = {tan_theta}: feet carry {} of m g cos θ",
+            run.normal_over_weight
+        );
+        assert!(
+            (run.acceleration - expected).abs() < 0.02 * expected,
+            "tan θ = {tan_theta}: slides at {} g, Coulomb says {expected} g",
+            run.acceleration
+        );
+    }
 }
 
 /// RK4 on the model's forward dynamics, ten substeps per step `dt`, torques held per step.

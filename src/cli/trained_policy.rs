@@ -11,14 +11,14 @@ use serde_json::json;
 use super::controllers::EpisodeController;
 use super::CliError;
 use crate::config::schema::ExpertSection;
-use crate::eval::{EpisodeSpec, PolicyController};
+use crate::eval::{policy_controller, EpisodeSpec, PolicyController, PolicyStart};
 use crate::expert::{build_expert, Expert};
 use crate::goal::GoalBlock;
 use crate::policy::ActionKind;
 use crate::policy::Policy;
 use crate::robot::{RobotDescription, StateLayout};
 use crate::sim::{Actuation, Controller, RobotState};
-use crate::stages::eval::{policy_controller, PolicyStart};
+use crate::stages::collect::dataset_schema;
 use crate::stages::train::POLICY_DIR;
 use crate::stages::train_record::{TrainRecord, TRAIN_RECORD_FILE};
 
@@ -79,16 +79,18 @@ impl TrainedPolicy {
             observed = Arc::new(d);
             &observed
         };
+        let schema = dataset_schema(desc, &self.gaits, &self.blocks)
+            .map_err(|e| CliError::Input(e.to_string()))?;
         policy_controller(
             desc,
             expert,
             self.policy.clone(),
             &self.blocks,
             self.action,
-            &self.gaits,
+            &schema,
             &PolicyStart::of(spec),
         )
-        .map_err(CliError::Input)
+        .map_err(|e| CliError::Input(e.to_string()))
     }
 }
 

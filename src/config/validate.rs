@@ -273,7 +273,38 @@ impl Validate for RobotSection {
             "a robot name of letters, digits, `_` or `-`",
             format!("{:?}", self.name),
         );
+        // A robot folder that is not there fails here, at the line that names it, rather than
+        // when the first stage loads the robot.
+        let dir = self.resolved_dir();
+        let (key, expected) = match &self.dir {
+            Some(_) => ("dir", "a folder holding robot.toml".to_string()),
+            None => (
+                "name",
+                format!("a robot of robots/ ({})", shipped_robots().join(", ")),
+            ),
+        };
+        if is_identifier(&self.name) || self.dir.is_some() {
+            c.check(
+                std::path::Path::new(&dir).join("robot.toml").is_file(),
+                key,
+                expected,
+                format!("{dir:?}, which has no robot.toml"),
+            );
+        }
     }
+}
+
+/// The robot folders under `robots/` of the working directory, sorted.
+fn shipped_robots() -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir("robots")
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter(|e| e.path().join("robot.toml").is_file())
+        .filter_map(|e| e.file_name().to_str().map(str::to_string))
+        .collect();
+    names.sort();
+    names
 }
 
 impl Validate for ExpertSection {

@@ -11,4 +11,6 @@ pub mod policy_controller;
 pub use goal_planner::GoalPlanner;
 pub use grid::{expand_grid, EpisodeSpec};
 pub use metrics::{in_range, scaled_error};
-pub use policy_controller::{PolicyController, PolicyControllerError};
+pub use policy_controller::{
+    policy_controller, PolicyController, PolicyControllerError, PolicyStart,
+};

@@ -1,13 +1,17 @@
 //! A trained policy in closed loop: observation from the simulated state, goal blocks from the
 //! same contact planner the expert uses (no MPC solve), action from the MLP.
 
+use std::sync::Arc;
+
+use crate::config::schema::ExpertSection;
 use crate::dataset::{DatasetSchema, SampleState};
 use crate::goal::{write_blocks, FootSwitch, GoalBlock, GoalInputs};
-use crate::policy::Policy;
-use crate::robot::StateLayout;
-use crate::sim::{Controller, RobotState};
+use crate::policy::{ActionKind, Policy};
+use crate::robot::{RobotDescription, StateLayout};
+use crate::sim::{Actuation, Controller, RobotState};
 
 use super::goal_planner::GoalPlanner;
+use super::grid::EpisodeSpec;
 use super::observation::{state_width, write_state_features};
 
 /// Why a policy controller cannot be assembled.
@@ -19,6 +23,64 @@ pub enum PolicyControllerError {
     /// A gait the planner does not know.
     #[error("unknown gait `{0}`")]
     Gait(String),
+    /// The expert's contact planner could not be built for the start.
+    #[error("contact planner: {0}")]
+    Planner(String),
+}
+
+/// Where a closed-loop policy starts: gait, command and the gait switches known in advance.
+pub struct PolicyStart<'a> {
+    /// Gait at the start.
+    pub gait: &'a str,
+    /// Commanded (vx, vy, yaw rate).
+    pub command: [f64; 3],
+    /// Gait switches (time, gait).
+    pub switches: &'a [(f64, String)],
+}
+
+impl<'a> PolicyStart<'a> {
+    /// The start of an eval grid's episode: its gait, command and switches.
+    pub fn of(spec: &'a EpisodeSpec) -> Self {
+        Self {
+            gait: &spec.gait,
+            command: [spec.vx, spec.vy, 0.0],
+            switches: &spec.switches,
+        }
+    }
+}
+
+/// A policy in closed loop from `start`, with its goal blocks built online by the expert's
+/// contact planner, and the actuation its actions need.
+pub fn policy_controller(
+    desc: &Arc<RobotDescription>,
+    expert: &ExpertSection,
+    policy: Policy,
+    blocks: &[GoalBlock],
+    action: ActionKind,
+    schema: &DatasetSchema,
+    start: &PolicyStart<'_>,
+) -> Result<(PolicyController, Actuation), PolicyControllerError> {
+    let cmd = start.command;
+    // The planner publishes at least one switch per foot (the contact flags need it).
+    let k = GoalBlock::switches_read(blocks).max(1);
+    let planner = GoalPlanner::build(desc, expert, start.gait, cmd, k)
+        .map_err(|e| PolicyControllerError::Planner(e.to_string()))?;
+    let actuation = match action {
+        ActionKind::Pd => Actuation::Pd {
+            kp: desc.policy_kp.clone(),
+            kd: desc.policy_kd.clone(),
+        },
+        ActionKind::Torque => Actuation::Torque,
+    };
+    let controller = PolicyController::new(
+        policy,
+        planner,
+        schema,
+        blocks.to_vec(),
+        cmd,
+        start.switches,
+    )?;
+    Ok((controller, actuation))
 }
 
 /// Policy + planner, one per episode.

@@ -34,6 +34,9 @@ pub struct SimOptions {
     /// Whether revolute joints stop at their URDF position range (the robot's hard stops).
     /// Without them a leg can be driven through its own body by a bounded torque.
     pub joint_limits: bool,
+    /// Gravity in the world frame (m/s²). Tilting it stands in for an inclined ground in tests;
+    /// the experts plan with 9.81 m/s² along −z, so experiments keep the default.
+    pub gravity: [f64; 3],
 }
 
 impl Default for SimOptions {
@@ -49,6 +52,7 @@ impl Default for SimOptions {
             actuation: Actuation::Torque,
             ground: true,
             joint_limits: true,
+            gravity: [0.0, 0.0, -crate::robot::GRAVITY],
         }
     }
 }

@@ -40,6 +40,13 @@ impl Simulator {
                 got: options.dt.to_string(),
             });
         }
+        if options.gravity.iter().any(|g| !g.is_finite()) {
+            return Err(SimError::Option {
+                key: "gravity",
+                expected: "three finite components (m/s²)",
+                got: format!("{:?}", options.gravity),
+            });
+        }
         if options.solver_iterations == 0 {
             return Err(SimError::Option {
                 key: "solver_iterations",

@@ -49,7 +49,8 @@ pub(crate) fn build_world(
     let friction = options.friction.unwrap_or(desc.friction) as f32;
 
     let mut physics = PhysicsWorld::new();
-    physics.gravity = Vector::new(0.0, 0.0, -9.81);
+    let [gx, gy, gz] = options.gravity;
+    physics.gravity = Vector::new(gx as f32, gy as f32, gz as f32);
     let ip = &mut physics.integration_parameters;
     ip.dt = options.dt as f32;
     ip.num_solver_iterations = options.solver_iterations;

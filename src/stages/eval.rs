@@ -12,14 +12,15 @@ use serde_json::json;
 use crate::config::schema::{EvalGrid, ExpertSection, SimSection};
 use crate::config::Resolved;
 use crate::engine::stage::{Stage, StageContext, StageError, StageInstance, Summary};
-use crate::eval::GoalPlanner;
-use crate::eval::{expand_grid, in_range, scaled_error, EpisodeSpec, PolicyController};
+use crate::eval::{
+    expand_grid, in_range, policy_controller, scaled_error, EpisodeSpec, PolicyStart,
+};
 use crate::expert::build_expert;
 use crate::goal::GoalSpec;
 use crate::policy::ActionKind;
 use crate::policy::Policy;
 use crate::robot::RobotDescription;
-use crate::sim::{run_episode, Actuation, Controller, EpisodeOptions, Simulator};
+use crate::sim::{run_episode, Controller, EpisodeOptions, Simulator};
 use crate::stages::code_not_run::code_not_run;
 use crate::stages::sim_options::sim_options;
 
@@ -135,15 +136,18 @@ impl EvalStage {
         let mut options = sim_options(&self.sim);
         let mut controller: Box<dyn Controller> = match (&self.driver, policy) {
             (Driver::Policy { goal, action, .. }, Some(p)) => {
+                let schema =
+                    dataset_schema(desc, &self.gaits, &goal.blocks).map_err(|e| e.to_string())?;
                 let (controller, actuation) = policy_controller(
                     desc,
                     &self.expert,
                     p.clone(),
                     &goal.blocks,
                     *action,
-                    &self.gaits,
+                    &schema,
                     &PolicyStart::of(spec),
-                )?;
+                )
+                .map_err(|e| e.to_string())?;
                 options.actuation = actuation;
                 Box::new(controller)
             }
@@ -167,63 +171,6 @@ impl EvalStage {
             v: out.mean_velocity,
         })
     }
-}
-
-/// Where a closed-loop policy starts: gait, command and the gait switches known in advance.
-pub struct PolicyStart<'a> {
-    /// Gait at the start.
-    pub gait: &'a str,
-    /// Commanded (vx, vy, yaw rate).
-    pub command: [f64; 3],
-    /// Gait switches (time, gait).
-    pub switches: &'a [(f64, String)],
-}
-
-impl<'a> PolicyStart<'a> {
-    /// The start of an eval grid's episode: its gait, command and switches.
-    pub fn of(spec: &'a EpisodeSpec) -> Self {
-        Self {
-            gait: &spec.gait,
-            command: [spec.vx, spec.vy, 0.0],
-            switches: &spec.switches,
-        }
-    }
-}
-
-/// A policy in closed loop from `start`, with its goal blocks built online by the expert's
-/// contact planner, and the actuation its actions need.
-pub fn policy_controller(
-    desc: &Arc<RobotDescription>,
-    expert: &ExpertSection,
-    policy: Policy,
-    blocks: &[crate::goal::GoalBlock],
-    action: ActionKind,
-    gaits: &[String],
-    start: &PolicyStart<'_>,
-) -> Result<(PolicyController, Actuation), String> {
-    let cmd = start.command;
-    // The planner publishes at least one switch per foot (the contact flags need it).
-    let k = crate::goal::GoalBlock::switches_read(blocks).max(1);
-    let planner =
-        GoalPlanner::build(desc, expert, start.gait, cmd, k).map_err(|e| e.to_string())?;
-    let schema = dataset_schema(desc, gaits, blocks).map_err(|e| e.to_string())?;
-    let actuation = match action {
-        ActionKind::Pd => Actuation::Pd {
-            kp: desc.policy_kp.clone(),
-            kd: desc.policy_kd.clone(),
-        },
-        ActionKind::Torque => Actuation::Torque,
-    };
-    let controller = PolicyController::new(
-        policy,
-        planner,
-        &schema,
-        blocks.to_vec(),
-        cmd,
-        start.switches,
-    )
-    .map_err(|e| e.to_string())?;
-    Ok((controller, actuation))
 }
 
 /// `Box<dyn Expert>` as a plain controller.

@@ -51,12 +51,7 @@ pub fn state_layout(o: Observation) -> StateLayout {
 
 /// The robot folder an experiment names (`[robot] dir`, else `robots/<name>`).
 pub fn robot_dir(resolved: &Resolved) -> PathBuf {
-    let r = &resolved.config.robot;
-    PathBuf::from(
-        r.dir
-            .clone()
-            .unwrap_or_else(|| format!("robots/{}", r.name)),
-    )
+    PathBuf::from(resolved.config.robot.resolved_dir())
 }
 
 /// Loads the experiment's robot (so a bad robot fails before anything runs, naming the config

@@ -99,7 +99,13 @@ impl NativeBackend {
                 got: "true".into(),
             });
         }
-        let model = desc.model.clone();
+        let model = if options.gravity == <[f64; 3]>::from(desc.model.gravity()) {
+            desc.model.clone()
+        } else {
+            let mut m = (*desc.model).clone();
+            m.gravity = options.gravity.into();
+            Arc::new(m)
+        };
         let links = model.links();
         let nv = model.nv();
         let mut shapes = Vec::new();

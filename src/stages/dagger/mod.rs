@@ -21,6 +21,7 @@ use crate::config::schema::{DaggerInit, ExpertSection, RolloutSection, SimSectio
 use crate::config::Resolved;
 use crate::dataset::{ConstantColumn, DatasetSchema, DatasetSidecar, DatasetWriter, SIDECAR_FILE};
 use crate::engine::stage::{Stage, StageContext, StageError, StageInstance, Summary};
+use crate::eval::{policy_controller, PolicyStart};
 use crate::expert::build_expert;
 use crate::goal::GoalSpec;
 use crate::policy::ActionKind;
@@ -34,7 +35,6 @@ use super::collect::more::CollectMoreStage;
 use super::collect::recorder::Recorder;
 use super::collect::segments::{sample_segments, Segment};
 use super::collect::{DATASET_DIR, STORED_CONTACT_HORIZON};
-use super::eval::{policy_controller, PolicyStart};
 use super::robot_inputs::{load_robot, RobotSource};
 use super::rounds::{bc_baseline_train_id, has_bc_baseline, rounds_of, train_id, ROUND_ID_BASE};
 use super::train::{TrainStage, POLICY_DIR};
@@ -60,7 +60,6 @@ pub struct DaggerStage {
     episodes: u32,
     episode_s: f64,
     pushes: bool,
-    gaits: Vec<String>,
 }
 
 impl DaggerStage {
@@ -106,7 +105,6 @@ impl DaggerStage {
             episodes: d.episodes_per_round,
             episode_s: d.episode_s,
             pushes: d.pushes,
-            gaits: super::collect::dataset_gaits(&cfg.rollout),
         })
     }
 }
@@ -167,9 +165,10 @@ impl DaggerStage {
             policy.clone(),
             blocks,
             self.action,
-            &self.gaits,
+            schema,
             &start,
-        )?;
+        )
+        .map_err(|e| e.to_string())?;
         let mut driver = DaggerDriver::new(
             recorder,
             controller,
