@@ -68,10 +68,11 @@ pub struct BipedExpertOptions {
     /// Per-step integral gain on the velocity error (stepper command = command + bias): removes
     /// the steady drift the LIPM leaves on the real robot.
     pub velocity_integral: f64,
-    /// Bound of the integrated velocity bias, m/s (0.2: at 0.3 a saturated bias carried across
-    /// a walk/run switch overdrove the new gait at |vx| > 0.6, and the native backend's run fell
-    /// at vx >= 1.18; with the yaw hold above, switching survives 92 / 90 % of two 100-episode
-    /// grids against 81 / 82 %, for a larger under-reach of fast running).
+    /// Bound of the integrated velocity bias, m/s. The running LIPM under-predicts how far a
+    /// stance carries the robot, so fast running needs a large bias: at 0.2 the run grid's
+    /// mean error was 0.172 m/s (1.2 reached 0.75), at 0.8 with running's ±0.4 m step-length
+    /// bounds it is 0.083, walking's 0.075 → 0.045, and the seeded switching sequences survive
+    /// 19/20 against 18/20 (`cargo bench --bench dcm -- grid run vbl=0.2 rlb=0.2`).
     pub velocity_bias_limit: f64,
     /// The stepper follows a command changing at most this fast, m/s².
     pub command_acceleration: f64,
@@ -103,7 +104,7 @@ impl Default for BipedExpertOptions {
             horizon: 2,
             touchdown_depth: 0.005,
             velocity_integral: 0.15,
-            velocity_bias_limit: 0.2,
+            velocity_bias_limit: 0.8,
             command_acceleration: 1.0,
             joint_damping: 0.08,
             max_reach: 0.3,

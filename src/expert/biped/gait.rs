@@ -97,7 +97,8 @@ impl GaitParams {
             stance_bounds: [0.08, 0.2],
             flight: 0.0,
             flight_height_bounds: [0.1, 0.4],
-            length_bounds: [-0.2, 0.2],
+            // ±0.2 cut fast running's steps short of what the DCM needed (velocity_bias_limit).
+            length_bounds: [-0.4, 0.4],
             width_bounds: [0.2, 0.08],
             lateral_offset: 0.1235,
             min_width: 0.0,
