@@ -380,7 +380,7 @@ fn training_curves(log_y: bool) -> CurveFigure {
                     label: format!("{p} {}", if dashed { "val" } else { "train" }),
                     color: i,
                     dashed,
-                    markers: false,
+                    marker: CurveMarker::None,
                     points: (0..60)
                         .map(|e| {
                             let e = e as f64;

@@ -27,10 +27,21 @@ pub struct Curve {
     pub color: usize,
     /// Dashed line (validation loss by convention).
     pub dashed: bool,
-    /// A filled circle at every point (a curve of one point shows only this).
-    pub markers: bool,
+    /// What marks every point (a curve of one point shows only this).
+    pub marker: CurveMarker,
     /// Points in drawing order; non-finite points (and y ≤ 0 on a log axis) are skipped.
     pub points: Vec<(f64, f64)>,
+}
+
+/// The mark drawn at each point of a curve.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CurveMarker {
+    /// No mark: the line alone.
+    None,
+    /// A filled circle.
+    Dot,
+    /// A diagonal cross, for points that stand apart from a curve (a baseline).
+    Cross,
 }
 
 /// A line chart of several curves with the legend to the right of the plot.
@@ -129,12 +140,19 @@ impl<'a> CurveCanvas<'a> {
             let key = (c.label.clone(), c.color, c.dashed);
             if !seen.contains(&key) {
                 seen.push(key);
-                entries.push(LegendEntry {
-                    label: c.label.clone(),
-                    swatch: Swatch::Line {
-                        color: palette_color(c.color),
+                let color = palette_color(c.color);
+                // A lone point has no line to show: its legend shows its mark.
+                let swatch = match (c.points.len(), c.marker) {
+                    (1, CurveMarker::Dot) => Swatch::Marker(color),
+                    (1, CurveMarker::Cross) => Swatch::Cross(color),
+                    _ => Swatch::Line {
+                        color,
                         dashed: c.dashed,
                     },
+                };
+                entries.push(LegendEntry {
+                    label: c.label.clone(),
+                    swatch,
                 });
             }
         }
@@ -248,9 +266,16 @@ where
             .filter(|&(x, y)| x.is_finite() && y.is_finite() && (!fig.log_y || y > 0.0))
             .collect();
         let style = palette_color(c.color).stroke_width(2);
-        if c.markers {
-            let fill = palette_color(c.color).filled();
-            chart.draw_series(pts.iter().map(|&p| Circle::new(p, 5, fill)))?;
+        match c.marker {
+            CurveMarker::None => {}
+            CurveMarker::Dot => {
+                let fill = palette_color(c.color).filled();
+                chart.draw_series(pts.iter().map(|&p| Circle::new(p, 5, fill)))?;
+            }
+            CurveMarker::Cross => {
+                let pen = palette_color(c.color).stroke_width(3);
+                chart.draw_series(pts.iter().map(|&p| Cross::new(p, 7, pen)))?;
+            }
         }
         if c.dashed {
             chart.draw_series(DashedLineSeries::new(pts, 9, 6, style))?;

@@ -16,6 +16,8 @@ pub(crate) enum Swatch {
     Line { color: RGBColor, dashed: bool },
     /// A filled dot (points).
     Marker(RGBColor),
+    /// A diagonal cross (a point apart from the curves, such as a baseline).
+    Cross(RGBColor),
 }
 
 /// One legend entry.
@@ -151,6 +153,9 @@ fn draw_entry<DB: DrawingBackend>(
         }
         Swatch::Marker(c) => {
             area.draw(&Circle::new((x + SWATCH_W / 2, y_mid), 5, c.filled()))?;
+        }
+        Swatch::Cross(c) => {
+            area.draw(&Cross::new((x + SWATCH_W / 2, y_mid), 7, c.stroke_width(3)))?;
         }
     }
     area.draw(&Text::new(

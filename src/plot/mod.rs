@@ -30,7 +30,7 @@ mod ticks;
 
 pub use bars::{draw_bar_chart, BarChart, BarSeries};
 pub use colormap::Colormap;
-pub use curves::{draw_curves, Curve, CurveFigure};
+pub use curves::{draw_curves, Curve, CurveFigure, CurveMarker};
 pub use error::{FontError, PlotError};
 pub use font::{discover_font, ensure_font, FontFiles, FONT_ENV, SYSTEM_FONTS};
 pub use heatmap::{draw_heatmap_grid, panel_from_cells, HeatmapGrid, HeatmapRow, RangeBox};

@@ -7,8 +7,8 @@ use std::path::Path;
 use crate::config::schema::CommandAxes;
 use crate::plot::{
     draw_bar_chart, draw_curves, draw_heatmap_grid, draw_polar, panel_from_cells, BarChart,
-    BarSeries, Colormap, Curve, CurveFigure, HeatmapGrid, HeatmapRow, ImageFormat, PolarFigure,
-    PolarLayout, PolarMark, PolarPoint, PolarSeries, RangeBox,
+    BarSeries, Colormap, Curve, CurveFigure, CurveMarker, HeatmapGrid, HeatmapRow, ImageFormat,
+    PolarFigure, PolarLayout, PolarMark, PolarPoint, PolarSeries, RangeBox,
 };
 
 use super::dagger_rounds::RoundRow;
@@ -435,7 +435,7 @@ impl Drawer<'_> {
                         label: style.label,
                         color: style.color,
                         dashed: false,
-                        markers: false,
+                        marker: CurveMarker::None,
                         points,
                     }
                 })
@@ -577,7 +577,7 @@ impl Drawer<'_> {
                     label: format!("{} {what}", style.label),
                     color: style.color,
                     dashed,
-                    markers: false,
+                    marker: CurveMarker::None,
                     points: loss,
                 });
             }
@@ -649,7 +649,7 @@ impl Drawer<'_> {
                     label: style.label.clone(),
                     color: style.color,
                     dashed: false,
-                    markers: true,
+                    marker: CurveMarker::Dot,
                     points: points(false, |r| r.survival.0),
                 });
                 let bounds: [fn(&RoundRow) -> f64; 2] = [|r| r.survival.1, |r| r.survival.2];
@@ -658,7 +658,7 @@ impl Drawer<'_> {
                         label: format!("{} 95 % interval", style.label),
                         color: style.color,
                         dashed: true,
-                        markers: false,
+                        marker: CurveMarker::None,
                         points: points(false, bound),
                     });
                 }
@@ -668,8 +668,8 @@ impl Drawer<'_> {
                     curves.push(Curve {
                         label: format!("{} BC on as many labels", style.label),
                         color: style.color,
-                        dashed: true,
-                        markers: true,
+                        dashed: false,
+                        marker: CurveMarker::Cross,
                         points: baseline,
                     });
                 }
