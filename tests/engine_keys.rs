@@ -233,6 +233,45 @@ fn a_dependency_version_change_rekeys_the_stages_that_link_it() {
     assert_eq!(changed(&g0, &g2).len(), g0.nodes().len());
 }
 
+#[test]
+fn why_names_a_dependency_version_change_against_the_last_run() {
+    let src = sources();
+    let lock0 = lock();
+    let start = lock0.find("name = \"clarabel\"\nversion = \"").unwrap();
+    let vstart = start + "name = \"clarabel\"\nversion = \"".len();
+    let vend = vstart + lock0[vstart..].find('"').unwrap();
+    let old = lock0[vstart..vend].to_string();
+    let lock1 = format!("{}9.9.9{}", &lock0[..vstart], &lock0[vend..]);
+    let g0 = graph(&[], &CodeInputs::from_sources(&src, &lock0, RUSTC));
+    let g1 = graph(&[], &CodeInputs::from_sources(&src, &lock1, RUSTC));
+    // The last run recorded g0's keys, as the executor does after each stage.
+    let tmp = tempfile::tempdir().unwrap();
+    let store = gaitlab::engine::Store::new(tmp.path());
+    let collect = g0.get("collect").unwrap();
+    gaitlab::engine::index::write(
+        &store,
+        "smoke",
+        &gaitlab::engine::index::IndexRecord {
+            instance: "collect".to_string(),
+            key: collect.key.clone(),
+            preimage: collect.preimage.clone(),
+        },
+    )
+    .unwrap();
+    let provenance = gaitlab::config::load(&root().join("experiments/smoke.toml"), &[])
+        .unwrap()
+        .provenance;
+    let report = gaitlab::engine::why::why(&g1, &store, "smoke", &provenance, "collect").unwrap();
+    assert!(
+        report.contains(&format!("dependency clarabel: {old} -> 9.9.9")),
+        "{report}"
+    );
+    assert!(report.contains("is not cached"), "{report}");
+    // Against its own record, nothing changed.
+    let same = gaitlab::engine::why::why(&g0, &store, "smoke", &provenance, "collect").unwrap();
+    assert!(same.contains("same key as the last run"), "{same}");
+}
+
 /// `src` with a constant appended to `file`: a code edit.
 fn edited(src: &BTreeMap<String, String>, file: &str) -> CodeInputs {
     let mut src = src.clone();
