@@ -3,7 +3,7 @@
 //! entry that a later run could take for a hit (scratch → manifest → rename).
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 fn root() -> PathBuf {
@@ -21,16 +21,23 @@ fn gaitlab(results: &Path) -> Command {
             "--no-progress",
             "--jobs",
             "2",
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null());
+        ]);
     c
 }
 
-/// How many stage entries are committed (a manifest is written last, before the rename).
-fn committed(results: &Path) -> usize {
-    let cache = results.join("cache");
-    std::fs::read_dir(&cache)
+/// Runs to the end; panics with its stderr if it fails.
+fn run_to_end(results: &Path, what: &str) {
+    let out = gaitlab(results).output().expect("gaitlab runs");
+    assert!(
+        out.status.success(),
+        "{what} failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// Folders under `cache/<stage>/`: committed entries (not scratch, trash or the index).
+fn entries(results: &Path) -> Vec<PathBuf> {
+    std::fs::read_dir(results.join("cache"))
         .into_iter()
         .flatten()
         .flatten()
@@ -41,8 +48,24 @@ fn committed(results: &Path) -> usize {
                 .flatten()
                 .flatten()
         })
-        .filter(|entry| entry.path().join("manifest.json").is_file())
+        .map(|e| e.path())
+        .collect()
+}
+
+fn committed(results: &Path) -> usize {
+    entries(results)
+        .iter()
+        .filter(|p| !p.file_name().unwrap().to_string_lossy().starts_with('.'))
+        .filter(|p| p.join("manifest.json").is_file())
         .count()
+}
+
+/// Whether process `pid` has a stage's scratch folder open (`.scratch-<key>-<pid>-<nanos>`).
+fn scratch_open(results: &Path, pid: u32) -> bool {
+    entries(results).iter().any(|p| {
+        let name = p.file_name().unwrap().to_string_lossy().into_owned();
+        name.starts_with(".scratch-") && name.contains(&format!("-{pid}-"))
+    })
 }
 
 /// Every file under `cache/**/out/`, relative to the cache, sorted.
@@ -69,40 +92,61 @@ fn outputs(results: &Path) -> Vec<PathBuf> {
     files
 }
 
+/// Watches `child` and SIGKILLs it while a stage is being computed (a scratch folder is open)
+/// once at least `after` entries are committed. Returns whether it killed mid-stage, or `None`
+/// when the run ended first.
+fn kill_mid_stage(child: &mut Child, results: &Path, after: usize) -> Option<bool> {
+    let deadline = Instant::now() + Duration::from_secs(120);
+    loop {
+        if child.try_wait().expect("child state").is_some() {
+            return None;
+        }
+        if committed(results) >= after && scratch_open(results, child.id()) {
+            child.kill().expect("SIGKILL");
+            child.wait().expect("reaped");
+            return Some(true);
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the run neither progressed nor ended"
+        );
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
 #[test]
 fn a_run_killed_at_several_points_then_resumed_writes_what_an_uninterrupted_run_writes() {
     let clean = tempfile::tempdir().unwrap();
-    let started = Instant::now();
-    let status = gaitlab(clean.path()).status().expect("gaitlab runs");
-    assert!(status.success(), "the uninterrupted run failed");
-    let whole = started.elapsed();
-
+    run_to_end(clean.path(), "the uninterrupted run");
     let total = committed(clean.path());
+
     let killed = tempfile::tempdir().unwrap();
-    let mut kills = 0;
-    let mut progress: Vec<usize> = Vec::new();
-    for fraction in [0.2, 0.3, 0.4, 0.5, 0.6, 0.7] {
-        let mut child = gaitlab(killed.path()).spawn().expect("gaitlab starts");
-        std::thread::sleep(whole.mul_f64(fraction).max(Duration::from_millis(200)));
-        if child.try_wait().expect("child state").is_none() {
-            child.kill().expect("SIGKILL");
-            kills += 1;
+    let mut progress = Vec::new();
+    // Kill inside the first stage, then inside a stage after each further commit.
+    for round in 0..6 {
+        let before = committed(killed.path());
+        let mut child = gaitlab(killed.path())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("gaitlab starts");
+        let after = if round == 0 { 0 } else { before + 1 };
+        if kill_mid_stage(&mut child, killed.path(), after).is_none() {
+            break;
         }
-        child.wait().expect("reaped");
         progress.push(committed(killed.path()));
     }
-    eprintln!("committed stages after each kill: {progress:?} of {total}");
+    eprintln!("committed entries after each kill: {progress:?} of {total}");
     assert!(
-        kills >= 2,
-        "only {kills} of the runs were still going when killed"
+        progress.len() >= 3,
+        "only {} kills landed: {progress:?} of {total}",
+        progress.len()
     );
-    // Killed between stages, not only before the first or after the last.
     assert!(
         progress.iter().any(|&n| n > 0 && n < total),
         "no kill landed mid-DAG: {progress:?} of {total}"
     );
-    let status = gaitlab(killed.path()).status().expect("gaitlab resumes");
-    assert!(status.success(), "the resumed run failed");
+    run_to_end(killed.path(), "the resumed run");
 
     let files = outputs(clean.path());
     assert!(files.len() > 20, "{files:?}");
