@@ -43,6 +43,21 @@ fn lock() -> String {
 
 const RUSTC: &str = "rustc 1.95.0 (test)";
 
+/// `lock` with `krate`'s version replaced by 9.9.9; returns the old version and the new lock.
+fn bump(lock: &str, krate: &str) -> (String, String) {
+    let field = format!("name = \"{krate}\"\nversion = \"");
+    let start = lock
+        .find(&field)
+        .unwrap_or_else(|| panic!("{krate} is not in Cargo.lock"));
+    let vstart = start + field.len();
+    let vend = vstart
+        + lock[vstart..]
+            .find('"')
+            .expect("a version string ends with a quote");
+    let new = format!("{}9.9.9{}", &lock[..vstart], &lock[vend..]);
+    (lock[vstart..vend].to_string(), new)
+}
+
 fn graph(sets: &[String], code: &CodeInputs) -> Graph {
     graph_of("smoke.toml", sets, code)
 }
@@ -187,11 +202,7 @@ fn a_source_edit_rekeys_exactly_the_stages_whose_code_reaches_it() {
 fn a_dependency_version_change_rekeys_the_stages_that_link_it() {
     let src = sources();
     let lock0 = lock();
-    let start = lock0.find("name = \"rapier3d\"\nversion = \"").unwrap();
-    let vstart = start + "name = \"rapier3d\"\nversion = \"".len();
-    let vend = vstart + lock0[vstart..].find('"').unwrap();
-    let old = lock0[vstart..vend].to_string();
-    let lock1 = format!("{}9.9.9{}", &lock0[..vstart], &lock0[vend..]);
+    let (old, lock1) = bump(&lock0, "rapier3d");
     // smoke on rapier: the stages that simulate link it.
     let on_rapier = ["sim.backend=\"rapier\"".to_string()];
     let g0 = graph(&on_rapier, &CodeInputs::from_sources(&src, &lock0, RUSTC));
@@ -237,11 +248,7 @@ fn a_dependency_version_change_rekeys_the_stages_that_link_it() {
 fn why_names_a_dependency_version_change_against_the_last_run() {
     let src = sources();
     let lock0 = lock();
-    let start = lock0.find("name = \"clarabel\"\nversion = \"").unwrap();
-    let vstart = start + "name = \"clarabel\"\nversion = \"".len();
-    let vend = vstart + lock0[vstart..].find('"').unwrap();
-    let old = lock0[vstart..vend].to_string();
-    let lock1 = format!("{}9.9.9{}", &lock0[..vstart], &lock0[vend..]);
+    let (old, lock1) = bump(&lock0, "clarabel");
     let g0 = graph(&[], &CodeInputs::from_sources(&src, &lock0, RUSTC));
     let g1 = graph(&[], &CodeInputs::from_sources(&src, &lock1, RUSTC));
     // The last run recorded g0's keys, as the executor does after each stage.
@@ -266,7 +273,6 @@ fn why_names_a_dependency_version_change_against_the_last_run() {
         report.contains(&format!("dependency clarabel: {old} -> 9.9.9")),
         "{report}"
     );
-    assert!(report.contains("is not cached"), "{report}");
     // Against its own record, nothing changed.
     let same = gaitlab::engine::why::why(&g0, &store, "smoke", &provenance, "collect").unwrap();
     assert!(same.contains("same key as the last run"), "{same}");

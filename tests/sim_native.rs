@@ -284,6 +284,26 @@ fn without_gravity_internal_torques_leave_momentum_unchanged() {
     );
 }
 
+#[test]
+fn rapier_flies_under_the_chosen_gravity_too() {
+    // The same flight on rapier: without gravity its momentum stays put, with it it falls at g.
+    let desc = robot("go2");
+    let (q0, v0) = flight_start(&desc);
+    let (p0, _) = momentum(&desc, &q0, &v0);
+    let m = desc.model.total_mass();
+    for (gravity, dpz) in [([0.0; 3], 0.0), ([0.0, 0.0, -9.81], -9.81 * m * 0.5)] {
+        let sim = fly_under(&desc, Backend::Rapier, 0.5, 1e-3, gravity);
+        let s = sim.state();
+        let (p, _) = momentum(&desc, &s.q, &s.v);
+        let err = (p - p0 - Vector3::new(0.0, 0.0, dpz)).norm();
+        // rapier is f32 and its own integrator: a loose bound, far below the 73 kg·m/s of g.
+        assert!(
+            err < 0.05 * m,
+            "gravity {gravity:?}: momentum off by {err} kg m/s"
+        );
+    }
+}
+
 /// What Go2, held standing while gravity leans `tan_theta` off the vertical along +x (the ground
 /// tilted by θ), does over t ∈ [1, 2] s, once the stand has settled onto the slope.
 struct InclineRun {
