@@ -561,3 +561,58 @@ fn colormaps_run_from_purple_to_yellow_and_back() {
         .collect();
     assert!(l.windows(2).all(|w| w[1] > w[0]), "{l:?}");
 }
+
+#[test]
+fn a_lone_baseline_point_is_a_cross_with_its_own_legend_mark() {
+    let (dir, _keep) = out_dir("baseline_cross");
+    let rounds = Curve {
+        label: "Con.".into(),
+        color: 0,
+        dashed: false,
+        marker: CurveMarker::Dot,
+        points: vec![(130.0, 96.0), (170.0, 90.0), (210.0, 91.0), (250.0, 94.0)],
+    };
+    let figure = |curves: Vec<Curve>| CurveFigure {
+        title: "DAgger rounds".into(),
+        x_label: "labels".into(),
+        y_label: "survival".into(),
+        log_y: false,
+        curves,
+    };
+    let cross = Curve {
+        label: "Con. BC on as many labels".into(),
+        color: 0,
+        dashed: false,
+        marker: CurveMarker::Cross,
+        points: vec![(250.0, 92.0)],
+    };
+    let with = draw_curves(
+        &figure(vec![rounds.clone(), cross]),
+        &dir.join("with"),
+        &ImageFormat::ALL,
+    )
+    .unwrap();
+    let without = draw_curves(
+        &figure(vec![rounds]),
+        &dir.join("without"),
+        &ImageFormat::ALL,
+    )
+    .unwrap();
+    assert_svg_has_text(&with[1], "Con. BC on as many labels");
+    let (a, b) = (read_png(&with[0]), read_png(&without[0]));
+    let (inked_a, inked_b) = (
+        non_white_in_rows(&a, 0, a.height),
+        non_white_in_rows(&b, 0, b.height),
+    );
+    // The cross in the plot, its legend mark and its label: more ink, not a second line.
+    assert!(
+        inked_a > inked_b + 200,
+        "{inked_a} against {inked_b} inked pixels"
+    );
+    let svg = std::fs::read_to_string(&with[1]).unwrap();
+    assert_eq!(
+        svg.matches("Con. BC on as many labels").count(),
+        1,
+        "one legend entry"
+    );
+}

@@ -142,7 +142,12 @@ impl<'a> CurveCanvas<'a> {
                 seen.push(key);
                 let color = palette_color(c.color);
                 // A lone point has no line to show: its legend shows its mark.
-                let swatch = match (c.points.len(), c.marker) {
+                let drawn = c
+                    .points
+                    .iter()
+                    .filter(|&&(x, y)| x.is_finite() && y.is_finite())
+                    .count();
+                let swatch = match (drawn, c.marker) {
                     (1, CurveMarker::Dot) => Swatch::Marker(color),
                     (1, CurveMarker::Cross) => Swatch::Cross(color),
                     _ => Swatch::Line {

@@ -691,7 +691,7 @@ impl Drawer<'_> {
                     caption: format!(
                         "Grid `{grid}`: survival per DAgger round against the expert labels the \
                          round's policy was trained on (mean over seeds and episodes; dashed: \
-                         95 % interval; a lone point: behaviour cloning on as many labels from \
+                         95 % interval; a cross: behaviour cloning on as many labels from \
                          collect alone, when `[dagger] bc_baseline` is on)."
                     ),
                     files: self.relative(&written),
