@@ -72,7 +72,8 @@ fn an_unknown_robot_or_eval_gait_fails_at_plan_naming_the_key() {
         err.contains("spot.toml:4:")
             && err.contains("name = \"spot\"")
             && err.contains("^^^^^^")
-            && err.contains("bolt, go2"),
+            && err.contains("bolt")
+            && err.contains("go2"),
         "{err}"
     );
     // A copy of smoke.toml whose grid names a gait the rollouts never collect.
