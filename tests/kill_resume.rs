@@ -2,9 +2,12 @@
 //! exactly the outputs of a run that was never interrupted: a stage killed mid-way leaves no
 //! entry that a later run could take for a hit (scratch → manifest → rename).
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
+
+mod common;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -68,27 +71,10 @@ fn scratch_open(results: &Path, pid: u32) -> bool {
     })
 }
 
-/// Every file under `cache/**/out/`, relative to the cache, sorted.
-fn outputs(results: &Path) -> Vec<PathBuf> {
-    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
-        for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                walk(&p, out);
-            } else {
-                out.push(p);
-            }
-        }
-    }
-    let cache = results.join("cache");
-    let mut files = Vec::new();
-    walk(&cache, &mut files);
-    let mut files: Vec<PathBuf> = files
-        .into_iter()
-        .filter(|p| p.components().any(|c| c.as_os_str() == "out"))
-        .map(|p| p.strip_prefix(&cache).unwrap().to_path_buf())
-        .collect();
-    files.sort();
+/// Every file under `cache/**/out/`, relative to the cache, with its bytes.
+fn outputs(results: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    let mut files = common::files(&results.join("cache"));
+    files.retain(|p, _| p.components().any(|c| c.as_os_str() == "out"));
     files
 }
 
@@ -148,16 +134,14 @@ fn a_run_killed_at_several_points_then_resumed_writes_what_an_uninterrupted_run_
     );
     run_to_end(killed.path(), "the resumed run");
 
-    let files = outputs(clean.path());
-    assert!(files.len() > 20, "{files:?}");
+    let (a, b) = (outputs(clean.path()), outputs(killed.path()));
+    assert!(a.len() > 20, "{:?}", a.keys());
     assert_eq!(
-        files,
-        outputs(killed.path()),
+        a.keys().collect::<Vec<_>>(),
+        b.keys().collect::<Vec<_>>(),
         "the two runs cached different outputs"
     );
-    for f in &files {
-        let a = std::fs::read(clean.path().join("cache").join(f)).unwrap();
-        let b = std::fs::read(killed.path().join("cache").join(f)).unwrap();
-        assert!(a == b, "{} differs after the kills", f.display());
+    for (f, bytes) in &a {
+        assert!(bytes == &b[f], "{} differs after the kills", f.display());
     }
 }

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use gaitlab::cli::{execute, pipeline::pipeline};
 
 /// `gaitlab --results <results> run <experiment> --no-progress <extra...>`; panics with the log.
+#[allow(dead_code)] // not every test binary that includes `common` runs an experiment in-process
 pub fn run_experiment(results: &Path, experiment: &str, extra: &[&str]) -> String {
     let mut args = vec![
         "gaitlab".to_string(),
