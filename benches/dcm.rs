@@ -2,7 +2,8 @@
 //! walking episode (expert + simulator). `cargo bench --bench dcm` prints a markdown table;
 //! `cargo bench --bench dcm -- grid [walk|run]` runs the 23-command walk/run grid (10 s
 //! each), `-- switch` 20 seeded 5-segment walk/run sequences, `-- polar` walking at 0.5 m/s in
-//! 36 directions, `-- trace <gait> <vx> [s]` one episode step by step; `name=value` arguments
+//! 36 directions, `-- trace <gait> <vx> [s] [sw=t:gait,...]` one episode step by step,
+//! `-- replay <eval>/episodes.parquet` an eval's expert episodes again; `name=value` arguments
 //! override expert options (tuning).
 
 use std::path::Path;
@@ -16,6 +17,7 @@ use gaitlab::expert::biped::{
 };
 use gaitlab::robot::RobotDescription;
 use gaitlab::sim::{Controller, SimOptions, Simulator, TerminationLimits};
+use gaitlab::stages::table::read_episode_table;
 use nalgebra::{DVector, Vector2};
 
 fn percentile(sorted: &[f64], p: f64) -> f64 {
@@ -66,7 +68,7 @@ fn overrides(args: &[String]) -> BipedExpertOptions {
         };
         let Ok(x) = v.parse::<f64>() else { continue };
         match k {
-            "vy" => {}
+            "vy" | "sw" => {}
             "minw" => {
                 o.walk.min_width = x;
                 o.run.min_width = x;
@@ -133,12 +135,25 @@ fn trace(args: &[String]) {
             .iter()
             .find_map(|a| a.strip_prefix("vy=").and_then(|v| v.parse().ok()))
             .unwrap_or(0.0);
-        vec![GaitCommand {
+        let mut sched = vec![GaitCommand {
             t: 0.0,
             gait,
             vx,
             vy,
-        }]
+        }];
+        // `sw=t:gait,t:gait`: gait switches at a held command (an eval episode's `switches`).
+        if let Some(sw) = args.iter().find_map(|a| a.strip_prefix("sw=")) {
+            for item in sw.split(',') {
+                let (t, g) = item.split_once(':').expect("sw=t:gait,...");
+                sched.push(GaitCommand {
+                    t: t.parse().expect("switch time"),
+                    gait: BipedGait::parse(g).expect("switch gait"),
+                    vx,
+                    vy,
+                });
+            }
+        }
+        sched
     };
     println!("schedule {sched:?}");
     let mut ex = BipedDcmExpert::new(&desc, overrides(&args[3..]), sched).unwrap();
@@ -269,6 +284,69 @@ fn polar(args: &[String]) {
     );
 }
 
+/// `-- replay <episodes.parquet>`: reruns an eval table's expert episodes (gait, held vx and
+/// its `switches` column) with the given overrides, and counts survivors: a switching grid's
+/// failures become a tuning set.
+fn replay(args: &[String]) {
+    use rayon::prelude::*;
+    let desc = Arc::new(RobotDescription::load(Path::new("robots/bolt")).unwrap());
+    let Some(path) = args.first() else {
+        eprintln!("usage: replay <eval>/episodes.parquet [name=value ...]");
+        return;
+    };
+    let rows = read_episode_table(Path::new(path)).expect("an eval's episodes.parquet");
+    let options = overrides(&args[1..]);
+    let parse_gait = |g: &str| BipedGait::parse(g).unwrap_or_else(|| panic!("gait `{g}`"));
+    let cases: Vec<Vec<GaitCommand>> = rows
+        .iter()
+        .filter(|r| r.policy == "expert")
+        .map(|r| {
+            let at = |t: f64, gait: BipedGait| GaitCommand {
+                t,
+                gait,
+                vx: r.vx,
+                vy: r.vy,
+            };
+            let mut sched = vec![at(0.0, parse_gait(&r.gait))];
+            for item in r.switches.split(',').filter(|s| !s.is_empty()) {
+                let (t, g) = item.split_once(':').expect("switches `t:gait,...`");
+                sched.push(at(t.parse().expect("switch time"), parse_gait(g)));
+            }
+            sched
+        })
+        .collect();
+    let outs: Vec<_> = cases
+        .par_iter()
+        .map(|c| run_expert_episode(&desc, &options, c.clone(), 10.0).unwrap())
+        .collect();
+    let mut survived = 0;
+    let mut error = 0.0;
+    for (c, o) in cases.iter().zip(&outs) {
+        error += (o.mean_velocity[0] - c[0].vx).abs();
+        if o.survived() {
+            survived += 1;
+        } else {
+            let sw: Vec<String> = c[1..]
+                .iter()
+                .map(|s| format!("{}:{}", s.t, s.gait.as_str()))
+                .collect();
+            println!(
+                "fell: {} vx {:+.3} at {:.2} s ({}), sw={}",
+                c[0].gait.as_str(),
+                c[0].vx,
+                o.survived_s,
+                o.termination.map(|t| t.to_string()).unwrap_or_default(),
+                sw.join(",")
+            );
+        }
+    }
+    println!(
+        "replay: {survived}/{} survived, mean |v̄x − vx| {:.3} m/s",
+        cases.len(),
+        error / cases.len().max(1) as f64
+    );
+}
+
 fn main() {
     let args: Vec<String> = std::env::args()
         .skip(1)
@@ -284,6 +362,10 @@ fn main() {
     }
     if args.first().map(String::as_str) == Some("polar") {
         polar(&args[1..]);
+        return;
+    }
+    if args.first().map(String::as_str) == Some("replay") {
+        replay(&args[1..]);
         return;
     }
     if args.first().map(String::as_str) == Some("grid") {
