@@ -1,7 +1,7 @@
 //! Bolt's expert switching walk ↔ run at the fast end of Table II's range, and running fast on
 //! the native backend: episodes of `biped_in_distribution`'s switching grid that the expert lost
-//! with a weak running yaw hold or a tightly bounded velocity bias, and fast running tracking
-//! its command (issue 13, item 6).
+//! with a weak running yaw hold, without a walking yaw hold or with a tightly bounded velocity
+//! bias, and fast running tracking its command (issue 13, item 6).
 
 use std::path::Path;
 use std::sync::Arc;
@@ -105,6 +105,94 @@ fn fast_walk_run_switches_survive_ten_seconds() {
             out.mean_velocity[0] * vx > 0.0 && out.mean_velocity[0].abs() > 0.4,
             "{gait:?} at {vx}: mean vx {:.2}",
             out.mean_velocity[0]
+        );
+    }
+}
+
+#[test]
+fn the_walking_yaw_hold_keeps_fast_switching_walks_on_heading() {
+    // The seven episodes of the switching grid (100 at 54b9df7's keys) that the expert lost
+    // without a walking yaw hold: the trunk yawed up to 90° in a fast walk, the walk turned
+    // into a side-step (mean vy 0.13 at -0.733) and the next switch to running fell by roll.
+    let cases: [SwitchCase; 7] = [
+        (
+            BipedGait::Walk,
+            -1.0,
+            [
+                (1.6430696714382558, "run"),
+                (2.754596643870401, "walk"),
+                (4.2198853093187845, "run"),
+                (5.772481447478839, "walk"),
+            ],
+        ),
+        (
+            BipedGait::Walk,
+            -0.8666668,
+            [
+                (1.4817665825793043, "run"),
+                (3.047840736079662, "walk"),
+                (3.4300920107109434, "run"),
+                (8.607513045726662, "walk"),
+            ],
+        ),
+        (
+            BipedGait::Walk,
+            -0.7333336,
+            [
+                (3.6104139872255265, "run"),
+                (4.778875108290227, "walk"),
+                (5.9922810002151055, "run"),
+                (8.778897291641798, "walk"),
+            ],
+        ),
+        (
+            BipedGait::Run,
+            -1.0,
+            [
+                (1.4385106890258026, "walk"),
+                (1.948120094803178, "run"),
+                (5.135793094905038, "walk"),
+                (7.735315355226512, "run"),
+            ],
+        ),
+        (
+            BipedGait::Run,
+            -0.4666672,
+            [
+                (2.6771769566562904, "walk"),
+                (3.502997120953821, "run"),
+                (4.209447836176735, "walk"),
+                (8.40225965317124, "run"),
+            ],
+        ),
+        (
+            BipedGait::Run,
+            1.0888868,
+            [
+                (1.3279268809986773, "walk"),
+                (2.545918792091639, "run"),
+                (5.221006138173937, "walk"),
+                (8.874406580200496, "run"),
+            ],
+        ),
+        (
+            BipedGait::Run,
+            1.1777756,
+            [
+                (3.2807135879045726, "walk"),
+                (4.00709981789797, "run"),
+                (6.013846290074604, "walk"),
+                (7.1886795474277685, "run"),
+            ],
+        ),
+    ];
+    for (gait, vx, switches) in cases {
+        let out = episode(gait, vx, &switches, Backend::Rapier);
+        assert_survives(&format!("{gait:?} at {vx} with {switches:?}"), &out);
+        assert!(
+            out.mean_velocity[1].abs() < 0.1,
+            "{gait:?} at {vx}: drifted sideways {:.3} (the trunk turned)",
+            out.mean_velocity[1]
         );
     }
 }

@@ -9,8 +9,10 @@ use crate::robot::GRAVITY;
 /// Gains of the centroidal controller. UPSTREAM.md lists μ 1, kc [0,0,200], dc [0,0,20],
 /// kb [30,5,0], db [40,20,0]; kc/dc/μ/kb are kept, but db acts here on our trunk inertia
 /// (0.006/0.019 kg·m²) at 1 kHz, where db = 40 is unstable, so near-critical db [1.5,1.2,0].
-/// (Stiffer pitch, kb 20, made running pitch over above 0.6 m/s.) Yaw has no gain: a point
-/// foot has no torsional friction and yaw moments through r × f fight the pitch moment.
+/// (Stiffer pitch, kb 20, made running pitch over above 0.6 m/s.) Yaw has no gain here, as
+/// upstream: a point foot has no torsional friction, so yaw moments come only through r × f and
+/// compete with the pitch moment. The expert's walking and running gains add a weak yaw hold
+/// (`BipedExpertOptions::centroidal`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CentroidalGains {
     /// COM position stiffness per world axis, 1/s² (times mass).

@@ -50,7 +50,11 @@ pub struct BipedExpertOptions {
     pub run: GaitParams,
     /// Stepper QP weights.
     pub weights: StepperWeights,
-    /// Centroidal controller gains.
+    /// Centroidal controller gains while walking. The yaw hold (kb 3, db 0.1, as running's)
+    /// keeps the trunk near the reference heading: without it fast walks yawed 90° in 6 s
+    /// (stance forces at the hip's lateral offset twist the trunk), the walk became a side-step
+    /// and the next switch to running, planned in the reference heading, fell; the switching
+    /// grid's 100 expert episodes went 93 → 100 % (`cargo bench --bench dcm -- replay`).
     pub centroidal: CentroidalGains,
     /// Centroidal gains while running: a yaw hold (the short stances and flights let the trunk
     /// spin, which a heading-frame stepper cannot follow: at yaw gain 1 the trunk drifted 24° in
@@ -92,7 +96,11 @@ impl Default for BipedExpertOptions {
             walk: GaitParams::walking(),
             run: GaitParams::running(),
             weights: StepperWeights::default(),
-            centroidal: CentroidalGains::default(),
+            centroidal: CentroidalGains {
+                kb: [30.0, 5.0, 3.0],
+                db: [1.5, 1.2, 0.1],
+                ..CentroidalGains::default()
+            },
             centroidal_run: CentroidalGains {
                 kb: [30.0, 5.0, 3.0],
                 db: [1.5, 1.2, 0.1],
