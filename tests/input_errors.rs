@@ -92,3 +92,34 @@ fn an_unknown_robot_or_eval_gait_fails_at_plan_naming_the_key() {
         "{err}"
     );
 }
+
+#[test]
+fn a_gait_or_robot_the_expert_cannot_drive_fails_at_plan_naming_the_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    let smoke = root().join("experiments/smoke.toml");
+    let gallop = tmp.path().join("gallop.toml");
+    std::fs::write(
+        &gallop,
+        format!("extends = {:?}\n\n[rollout.gaits]\ngallop = 1.0\n", smoke),
+    )
+    .unwrap();
+    let err = cli(&["plan", gallop.to_str().unwrap()]).expect_err("the MPC has no gallop");
+    assert!(
+        err.contains("gallop.toml:4:")
+            && err.contains("rollout.gaits.gallop")
+            && err.contains("quadruped_mpc")
+            && err.contains("trot, jump, stand"),
+        "{err}"
+    );
+    // The quadruped MPC on Bolt: two feet where it plans four.
+    let smoke = smoke.to_str().unwrap();
+    let err = cli(&["plan", smoke, "--set", "robot.name=\"bolt\""])
+        .expect_err("the MPC cannot drive a biped");
+    assert!(
+        err.contains("expert.kind")
+            && err.contains("2 feet")
+            && err.contains("quadruped_mpc")
+            && err.contains("4 feet"),
+        "{err}"
+    );
+}

@@ -151,6 +151,32 @@ pub enum ExpertKind {
     BipedDcm,
 }
 
+impl ExpertKind {
+    /// The name as the config spells it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::QuadrupedMpc => "quadruped_mpc",
+            Self::BipedDcm => "biped_dcm",
+        }
+    }
+
+    /// The gaits this expert can be asked for, by name: what `[rollout] gaits` may hold.
+    pub fn gaits(self) -> &'static [&'static str] {
+        match self {
+            Self::QuadrupedMpc => &["trot", "jump", "stand"],
+            Self::BipedDcm => &["walk", "run"],
+        }
+    }
+
+    /// How many feet the robot it drives must have.
+    pub fn feet(self) -> usize {
+        match self {
+            Self::QuadrupedMpc => 4,
+            Self::BipedDcm => 2,
+        }
+    }
+}
+
 /// `[expert]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

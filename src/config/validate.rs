@@ -124,6 +124,25 @@ impl Validate for Config {
         self.expert.validate(&mut c.at("expert"));
         self.rollout.validate(&mut c.at("rollout"));
         {
+            // A gait the expert does not know would fail the first collect batch, after the
+            // whole DAG was planned; here it fails at its own line.
+            let kind = self.expert.kind;
+            let mut r = c.at("rollout");
+            let mut g = r.at("gaits");
+            for name in self.rollout.gaits.keys() {
+                g.check(
+                    kind.gaits().contains(&name.as_str()),
+                    name,
+                    format!(
+                        "a gait of the `{}` expert ({})",
+                        kind.as_str(),
+                        kind.gaits().join(", ")
+                    ),
+                    format!("{name:?}"),
+                );
+            }
+        }
+        {
             let mut g = c.at("goals");
             for (name, spec) in &self.goals {
                 let mut gc = g.at(name);

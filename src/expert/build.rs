@@ -24,7 +24,7 @@ pub enum BuildError {
         /// Gait asked for.
         gait: String,
         /// Gaits available.
-        known: &'static str,
+        known: String,
     },
     /// The expert rejected its configuration.
     #[error("{0}")]
@@ -59,9 +59,9 @@ pub fn quadruped_config(
 /// A named quadruped gait with the section's swing height.
 pub fn quadruped_gait_for(section: &ExpertSection, name: &str) -> Result<Gait, BuildError> {
     let mut g = quadruped_gait(name, 4).ok_or_else(|| BuildError::UnknownGait {
-        kind: "quadruped_mpc",
+        kind: ExpertKind::QuadrupedMpc.as_str(),
         gait: name.to_string(),
-        known: "trot, jump, stand",
+        known: ExpertKind::QuadrupedMpc.gaits().join(", "),
     })?;
     if !g.is_static() {
         g.swing_height = section.swing_height;
@@ -118,9 +118,9 @@ pub fn biped_expert(
     plan_switches: usize,
 ) -> Result<BipedDcmExpert, BuildError> {
     let g = BipedGait::parse(gait).ok_or_else(|| BuildError::UnknownGait {
-        kind: "biped_dcm",
+        kind: ExpertKind::BipedDcm.as_str(),
         gait: gait.to_string(),
-        known: "walk, run",
+        known: ExpertKind::BipedDcm.gaits().join(", "),
     })?;
     let options = BipedExpertOptions {
         horizon: plan_switches + 1,

@@ -54,8 +54,9 @@ pub fn robot_dir(resolved: &Resolved) -> PathBuf {
     PathBuf::from(resolved.config.robot.resolved_dir())
 }
 
-/// Loads the experiment's robot (so a bad robot fails before anything runs, naming the config
-/// line that chose it) and returns it with `{file: blake3}` of every file the loader read.
+/// Loads the experiment's robot (so a bad robot, or an expert kind that cannot drive it, fails
+/// before anything runs, naming the config line that chose it) and returns it with
+/// `{file: blake3}` of every file the loader read.
 pub fn load_robot(
     resolved: &Resolved,
 ) -> Result<(RobotDescription, serde_json::Value), StageError> {
@@ -73,6 +74,18 @@ pub fn load_robot(
             dir.display()
         )
     })?;
+    let kind = resolved.config.expert.kind;
+    if desc.feet.len() != kind.feet() {
+        return Err(format!(
+            "expert.kind (set at {}): expected an expert for a robot with {} feet, found `{}`, \
+             which drives {} feet (`biped_dcm` drives 2, `quadruped_mpc` 4)",
+            resolved.provenance.get("expert.kind"),
+            desc.feet.len(),
+            kind.as_str(),
+            kind.feet(),
+        )
+        .into());
+    }
     let mut files = serde_json::Map::new();
     for f in desc.input_files() {
         let digest = file_digest(&f).map_err(|e| format!("cannot read {}: {e}", f.display()))?;
