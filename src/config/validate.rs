@@ -295,16 +295,18 @@ impl Validate for RobotSection {
         // A robot folder that is not there fails here, at the line that names it, rather than
         // when the first stage loads the robot.
         let dir = self.resolved_dir();
-        let (key, expected) = match &self.dir {
-            Some(_) => ("dir", "a folder holding robot.toml".to_string()),
-            None => (
-                "name",
-                format!("a robot of robots/ ({})", shipped_robots().join(", ")),
-            ),
-        };
-        if is_identifier(&self.name) || self.dir.is_some() {
+        let named = is_identifier(&self.name) || self.dir.is_some();
+        if named && !std::path::Path::new(&dir).join("robot.toml").is_file() {
+            // Listing robots/ only on failure keeps a valid config from reading the folder.
+            let (key, expected) = match &self.dir {
+                Some(_) => ("dir", "a folder holding robot.toml".to_string()),
+                None => (
+                    "name",
+                    format!("a robot of robots/ ({})", shipped_robots().join(", ")),
+                ),
+            };
             c.check(
-                std::path::Path::new(&dir).join("robot.toml").is_file(),
+                false,
                 key,
                 expected,
                 format!("{dir:?}, which has no robot.toml"),

@@ -49,7 +49,8 @@ impl PdHoldController {
 }
 
 /// Joint torques holding the nominal pose with the weight shared equally by the feet:
-/// τ = g_joints(q0) − Σ_f J_f,jointsᵀ (0, 0, m g / n_feet). Zero for fixed-base robots.
+/// τ = g_joints(q0) − Σ_f J_f,jointsᵀ (0, 0, m g / n_feet), for the model's gravity (9.81 m/s²
+/// along world −z, whatever `SimOptions::gravity` simulates). Zero for fixed-base robots.
 pub fn standing_feedforward(desc: &RobotDescription) -> Vec<f64> {
     let model = &desc.model;
     let nj = model.n_joints();

@@ -111,7 +111,9 @@ impl RobotState {
         self.base_orientation() * self.base_angular_velocity_local()
     }
 
-    /// Gravity direction (unit, pointing down) expressed in the base frame.
+    /// World −z (unit, pointing down) expressed in the base frame: the gravity direction the
+    /// experts and the policies' features assume. A tilted `SimOptions::gravity` (the incline
+    /// tests) is not seen here.
     pub fn gravity_in_base(&self) -> Vector3<f64> {
         self.base_orientation().inverse() * Vector3::new(0.0, 0.0, -1.0)
     }

@@ -11,6 +11,7 @@ use serde_json::json;
 
 use crate::config::schema::{EvalGrid, ExpertSection, SimSection};
 use crate::config::Resolved;
+use crate::dataset::DatasetSchema;
 use crate::engine::stage::{Stage, StageContext, StageError, StageInstance, Summary};
 use crate::eval::{
     expand_grid, in_range, policy_controller, scaled_error, EpisodeSpec, PolicyStart,
@@ -130,21 +131,19 @@ impl EvalStage {
         &self,
         desc: &Arc<RobotDescription>,
         spec: &EpisodeSpec,
-        policy: Option<&Policy>,
+        policy: Option<(&Policy, &DatasetSchema)>,
     ) -> Result<EpisodeResult, String> {
         let cmd = [spec.vx, spec.vy, 0.0];
         let mut options = sim_options(&self.sim);
         let mut controller: Box<dyn Controller> = match (&self.driver, policy) {
-            (Driver::Policy { goal, action, .. }, Some(p)) => {
-                let schema =
-                    dataset_schema(desc, &self.gaits, &goal.blocks).map_err(|e| e.to_string())?;
+            (Driver::Policy { goal, action, .. }, Some((p, schema))) => {
                 let (controller, actuation) = policy_controller(
                     desc,
                     &self.expert,
                     p.clone(),
                     &goal.blocks,
                     *action,
-                    &schema,
+                    schema,
                     &PolicyStart::of(spec),
                 )
                 .map_err(|e| e.to_string())?;
@@ -240,11 +239,19 @@ impl Stage for EvalStage {
                 )
             }
         };
+        // The policy's feature layout, built once for every episode of the stage.
+        let schema = match &self.driver {
+            Driver::Policy { goal, .. } => {
+                Some(dataset_schema(&desc, &self.gaits, &goal.blocks).map_err(|e| e.to_string())?)
+            }
+            Driver::Expert => None,
+        };
+        let with_schema = policy.as_ref().zip(schema.as_ref());
         let bar = ctx.progress(specs.len() as u64, "episodes");
         let results: Vec<Result<EpisodeResult, String>> = specs
             .par_iter()
             .map(|s| {
-                let r = self.run_episode_with(&desc, s, policy.as_ref());
+                let r = self.run_episode_with(&desc, s, with_schema);
                 bar.inc(1);
                 r
             })

@@ -75,7 +75,7 @@ pub struct BipedExpertOptions {
     /// Bound of the integrated velocity bias, m/s. The running LIPM under-predicts how far a
     /// stance carries the robot, so fast running needs a large bias: at 0.2 the run grid's
     /// mean error was 0.172 m/s (1.2 reached 0.75), at 0.8 with running's ±0.4 m step-length
-    /// bounds it is 0.083, walking's 0.075 → 0.045, and the seeded switching sequences survive
+    /// bounds it is 0.083, walking's 0.075 → 0.043, and the seeded switching sequences survive
     /// 19/20 against 18/20 (`cargo bench --bench dcm -- grid run vbl=0.2 rlb=0.2`).
     pub velocity_bias_limit: f64,
     /// The stepper follows a command changing at most this fast, m/s².
