@@ -10,6 +10,13 @@ use serde::{Deserialize, Serialize};
 /// Error a stage returns; any error type converts with `?`.
 pub type StageError = Box<dyn std::error::Error + Send + Sync>;
 
+/// A stage's typed params as its key's JSON. Params are plain data with string-keyed maps, so
+/// serialising cannot fail; a failure is a bug in the params type, never bad input, and must
+/// not yield a shared placeholder key.
+pub fn params_json<T: serde::Serialize>(params: &T) -> serde_json::Value {
+    serde_json::to_value(params).expect("stage params are plain, string-keyed data")
+}
+
 /// One step of the pipeline (collect, train, eval, plot, ...), holding its typed params.
 ///
 /// The engine keys a stage instance by `name`, `version`, `params`, the code `modules` reach

@@ -3,16 +3,17 @@
 //!
 //! Output: `episodes.parquet`/`.csv` (columns in docs/report.md) and `eval.json`.
 
+use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::Arc;
 
 use rayon::prelude::*;
-use serde_json::json;
+use serde::Serialize;
 
-use crate::config::schema::{EvalGrid, ExpertSection, SimSection};
+use crate::config::schema::{EvalGrid, ExpertSection, RobotSection, SimSection};
 use crate::config::Resolved;
 use crate::dataset::DatasetSchema;
-use crate::engine::stage::{Stage, StageContext, StageError, StageInstance, Summary};
+use crate::engine::stage::{params_json, Stage, StageContext, StageError, StageInstance, Summary};
 use crate::eval::{
     expand_grid, in_range, policy_controller, scaled_error, EpisodeSpec, PolicyStart,
 };
@@ -25,7 +26,7 @@ use crate::sim::{run_episode, Controller, EpisodeOptions, Simulator};
 use crate::stages::code_not_run::code_not_run;
 use crate::stages::sim_options::sim_options;
 
-use super::collect::{dataset_gaits, dataset_schema};
+use super::collect::dataset_schema;
 use super::eval_outputs::{pushes_arg, switches_arg, write_eval_outputs, EPISODES_STEM};
 use super::eval_shards::{EvalMerge, Shard};
 use super::robot_inputs::{load_robot, RobotSource};
@@ -50,17 +51,58 @@ enum Driver {
     },
 }
 
-/// One grid evaluated with one controller (or one shard of its episodes).
-pub struct EvalStage {
-    params: serde_json::Value,
-    /// The part of the grid this instance runs (`None`: all of it).
-    shard: Option<Shard>,
-    robot: RobotSource,
-    grid: EvalGrid,
+/// Everything an eval reads from the experiment and the robot folder: serialised, it is the
+/// stage key's params (config sections under their config paths).
+#[derive(Debug, Clone, Serialize)]
+pub struct EvalParams {
+    /// The robot section; the expert's reference leaves `observation` out: the expert does not
+    /// observe through the policy's features, so an observation ablation shares it.
+    robot: RobotSection,
     expert: ExpertSection,
     sim: SimSection,
-    gaits: Vec<String>,
-    range: ([f64; 2], [f64; 2]),
+    /// The grid, under its config path `eval.<name>`.
+    eval: BTreeMap<String, EvalGrid>,
+    /// What of `[rollout]` an eval reads: the training range (in-distribution flags) and the
+    /// gait one-hot's names.
+    rollout: TrainingRange,
+    /// `{file: blake3}` of every file the robot loader read (the URDF included): v̄_expert
+    /// and every policy episode depend on them as much as the data does.
+    robot_files: serde_json::Value,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    policy: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    network: Option<PolicyAction>,
+    /// DAgger round of the policy; round 0 keeps the key of an experiment without [dagger].
+    #[serde(skip_serializing_if = "is_zero")]
+    round: u32,
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    bc_baseline: bool,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    shard: Option<Shard>,
+}
+
+/// `[rollout]`'s velocity ranges and gaits.
+#[derive(Debug, Clone, Serialize)]
+pub struct TrainingRange {
+    vx: [f64; 2],
+    vy: [f64; 2],
+    gaits: BTreeMap<String, f64>,
+}
+
+/// `[network] action` of an evaluated policy.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct PolicyAction {
+    action: ActionKind,
+}
+
+fn is_zero(x: &u32) -> bool {
+    *x == 0
+}
+
+/// One grid evaluated with one controller (or one shard of its episodes).
+pub struct EvalStage {
+    params: EvalParams,
+    robot: RobotSource,
     driver: Driver,
 }
 
@@ -78,53 +120,61 @@ impl EvalStage {
         shard: Option<Shard>,
     ) -> Result<Self, StageError> {
         let cfg = &resolved.config;
-        let mut params = resolved.subset(&["robot", "expert", "sim"]);
-        params["eval"] = json!({ grid.name.clone(): serde_json::to_value(grid)? });
-        params["rollout"] =
-            json!({ "vx": cfg.rollout.vx, "vy": cfg.rollout.vy, "gaits": cfg.rollout.gaits });
-        // Every file the robot loader reads (URDF included) is part of the key: v̄_expert and
-        // every policy episode depend on them as much as the data does.
         let (_, robot_files) = load_robot(resolved)?;
-        params["robot_files"] = robot_files;
-        if let Driver::Expert = driver {
-            // The expert does not observe through the policy's features: an observation
-            // ablation shares the expert reference with the experiment it varies.
-            if let Some(robot) = params["robot"].as_object_mut() {
-                robot.remove("observation");
+        let mut robot = cfg.robot.clone();
+        let (policy, network, round, bc_baseline) = match &driver {
+            Driver::Expert => {
+                robot.observation = None;
+                (None, None, 0, false)
             }
-        }
-        if let Driver::Policy {
-            name,
-            action,
-            round,
-            bc_baseline,
-            ..
-        } = &driver
-        {
-            params["policy"] = json!(name);
-            params["network"] = json!({ "action": action });
-            // Round 0 keeps the key of an experiment without [dagger].
-            if *round > 0 {
-                params["round"] = json!(round);
-            }
-            if *bc_baseline {
-                params["bc_baseline"] = json!(true);
-            }
-        }
-        if let Some(shard) = shard {
-            params["shard"] = json!({ "index": shard.index, "of": shard.of });
-        }
+            Driver::Policy {
+                name,
+                action,
+                round,
+                bc_baseline,
+                ..
+            } => (
+                Some(name.clone()),
+                Some(PolicyAction { action: *action }),
+                *round,
+                *bc_baseline,
+            ),
+        };
         Ok(Self {
-            params,
-            shard,
+            params: EvalParams {
+                robot,
+                expert: cfg.expert.clone(),
+                sim: cfg.sim.clone(),
+                eval: BTreeMap::from([(grid.name.clone(), grid.clone())]),
+                rollout: TrainingRange {
+                    vx: cfg.rollout.vx,
+                    vy: cfg.rollout.vy,
+                    gaits: cfg.rollout.gaits.clone(),
+                },
+                robot_files,
+                policy,
+                network,
+                round,
+                bc_baseline,
+                shard,
+            },
             robot: RobotSource::of(resolved),
-            grid: grid.clone(),
-            expert: cfg.expert.clone(),
-            sim: cfg.sim.clone(),
-            gaits: dataset_gaits(&cfg.rollout),
-            range: (cfg.rollout.vx, cfg.rollout.vy),
             driver,
         })
+    }
+
+    /// The grid evaluated.
+    fn grid(&self) -> &EvalGrid {
+        self.params
+            .eval
+            .values()
+            .next()
+            .expect("an eval has its grid")
+    }
+
+    /// The gait one-hot's names (the dataset's gaits).
+    fn gaits(&self) -> Vec<String> {
+        self.params.rollout.gaits.keys().cloned().collect()
     }
 
     fn run_episode_with(
@@ -134,12 +184,12 @@ impl EvalStage {
         policy: Option<(&Policy, &DatasetSchema)>,
     ) -> Result<EpisodeResult, String> {
         let cmd = [spec.vx, spec.vy, 0.0];
-        let mut options = sim_options(&self.sim);
+        let mut options = sim_options(&self.params.sim);
         let mut controller: Box<dyn Controller> = match (&self.driver, policy) {
             (Driver::Policy { goal, action, .. }, Some((p, schema))) => {
                 let (controller, actuation) = policy_controller(
                     desc,
-                    &self.expert,
+                    &self.params.expert,
                     p.clone(),
                     &goal.blocks,
                     *action,
@@ -151,7 +201,7 @@ impl EvalStage {
                 Box::new(controller)
             }
             _ => {
-                let mut e = build_expert(desc, &self.expert, &spec.gait, cmd, 1)
+                let mut e = build_expert(desc, &self.params.expert, &spec.gait, cmd, 1)
                     .map_err(|e| e.to_string())?;
                 for (t, g) in &spec.switches {
                     e.request_gait(*t, g)?;
@@ -187,7 +237,7 @@ impl Controller for ExpertAsController {
 impl Stage for EvalStage {
     fn name(&self) -> &str {
         // A shard is not an eval to its consumers: only the merge of the shards is.
-        match self.shard {
+        match self.params.shard {
             None => "eval",
             Some(_) => super::eval_shards::SHARD_STAGE,
         }
@@ -198,7 +248,7 @@ impl Stage for EvalStage {
     }
 
     fn params(&self) -> serde_json::Value {
-        self.params.clone()
+        params_json(&self.params)
     }
 
     fn modules(&self) -> Vec<String> {
@@ -207,14 +257,14 @@ impl Stage for EvalStage {
     }
 
     fn modules_not_run(&self) -> Vec<String> {
-        code_not_run(&self.expert, &self.sim)
+        code_not_run(&self.params.expert, &self.params.sim)
     }
 
     fn run(&self, ctx: &StageContext<'_>, out: &Path) -> Result<Summary, StageError> {
         let desc = Arc::new(self.robot.load()?);
-        let all = expand_grid(&self.grid, &desc.base_link());
+        let all = expand_grid(self.grid(), &desc.base_link());
         let total = all.len();
-        let range = match self.shard {
+        let range = match self.params.shard {
             Some(shard) => shard.range(total),
             None => 0..total,
         };
@@ -241,9 +291,9 @@ impl Stage for EvalStage {
         };
         // The policy's feature layout, built once for every episode of the stage.
         let schema = match &self.driver {
-            Driver::Policy { goal, .. } => {
-                Some(dataset_schema(&desc, &self.gaits, &goal.blocks).map_err(|e| e.to_string())?)
-            }
+            Driver::Policy { goal, .. } => Some(
+                dataset_schema(&desc, &self.gaits(), &goal.blocks).map_err(|e| e.to_string())?,
+            ),
             Driver::Expert => None,
         };
         let with_schema = policy.as_ref().zip(schema.as_ref());
@@ -284,7 +334,7 @@ impl Stage for EvalStage {
             .zip(&results)
             .zip(&v_expert)
             .map(|((spec, r), ve)| Episode {
-                grid: self.grid.name.clone(),
+                grid: self.grid().name.clone(),
                 policy: name.clone(),
                 seed,
                 round,
@@ -292,7 +342,12 @@ impl Stage for EvalStage {
                 vx: spec.vx,
                 vy: spec.vy,
                 episode: spec.episode,
-                in_distribution: in_range(spec.vx, spec.vy, self.range.0, self.range.1),
+                in_distribution: in_range(
+                    spec.vx,
+                    spec.vy,
+                    self.params.rollout.vx,
+                    self.params.rollout.vy,
+                ),
                 switching: !spec.switches.is_empty(),
                 t_surv: r.t_surv,
                 t_max: spec.seconds,
@@ -309,8 +364,8 @@ impl Stage for EvalStage {
                 bc_baseline,
             })
             .collect();
-        match self.shard {
-            None => write_eval_outputs(out, &self.grid.name, &name, seed, &episodes),
+        match self.params.shard {
+            None => write_eval_outputs(out, &self.grid().name, &name, seed, &episodes),
             Some(_) => {
                 // A shard's table is the merge's input; the merge writes what consumers read.
                 episodes_table(&episodes).write(&out.join(EPISODES_STEM))?;
@@ -411,7 +466,7 @@ fn push_eval(
     }
     let shards = Shard::all(grid.shards);
     let unsharded = EvalStage::new(resolved, grid, driver.clone(), None)?;
-    let mut merge = StageInstance::new(id, EvalMerge::new(unsharded.params(), grid, &shards));
+    let mut merge = StageInstance::new(id, EvalMerge::new(unsharded.params, grid, &shards));
     for shard in shards {
         let shard_id = shard.id(id);
         let stage = EvalStage::new(resolved, grid, driver.clone(), Some(shard))?;

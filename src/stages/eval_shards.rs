@@ -8,12 +8,13 @@
 use std::ops::Range;
 use std::path::Path;
 
-use serde_json::json;
+use serde::Serialize;
 
 use crate::config::schema::EvalGrid;
-use crate::engine::stage::{Stage, StageContext, StageError, Summary};
+use crate::engine::stage::{params_json, Stage, StageContext, StageError, Summary};
 use crate::stages::code_not_run::no_expert_no_physics;
 
+use super::eval::EvalParams;
 use super::eval_outputs::write_eval_outputs;
 use super::table::{load_episodes, Episode};
 
@@ -21,7 +22,7 @@ use super::table::{load_episodes, Episode};
 pub const SHARD_STAGE: &str = "eval_shard";
 
 /// Which block of a grid's episodes an instance runs: shard `index` of `of`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub struct Shard {
     /// 0-based shard index.
     pub index: u32,
@@ -48,22 +49,31 @@ impl Shard {
     }
 }
 
+/// The merge's key params: the unsharded eval's (they name the controller, so that `why`
+/// reads the same keys as for an unsharded eval) and the shard count.
+#[derive(Debug, Clone, Serialize)]
+pub struct MergeParams {
+    #[serde(flatten)]
+    eval: EvalParams,
+    merged_shards: usize,
+}
+
 /// The merge of one controller's shards on one grid.
 pub struct EvalMerge {
-    params: serde_json::Value,
+    params: MergeParams,
     grid: String,
     episodes: usize,
     shards: u32,
 }
 
 impl EvalMerge {
-    /// The merge of `shards` of `grid`; `params` are the unsharded eval's (they name the
-    /// controller), recorded so that `why` reads the same keys as for an unsharded eval.
-    pub fn new(params: serde_json::Value, grid: &EvalGrid, shards: &[Shard]) -> Self {
-        let mut params = params;
-        params["merged_shards"] = json!(shards.len());
+    /// The merge of `shards` of `grid`, for the eval whose unsharded params are `eval`.
+    pub fn new(eval: EvalParams, grid: &EvalGrid, shards: &[Shard]) -> Self {
         Self {
-            params,
+            params: MergeParams {
+                eval,
+                merged_shards: shards.len(),
+            },
             grid: grid.name.clone(),
             episodes: grid.episode_count(),
             shards: shards.len() as u32,
@@ -81,7 +91,7 @@ impl Stage for EvalMerge {
     }
 
     fn params(&self) -> serde_json::Value {
-        self.params.clone()
+        params_json(&self.params)
     }
 
     fn modules(&self) -> Vec<String> {

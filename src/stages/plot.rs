@@ -15,6 +15,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::config::Config;
+use crate::engine::stage::params_json;
 use crate::engine::{Stage, StageContext, StageError, Summary};
 
 use super::code_not_run::no_expert_no_physics;
@@ -55,8 +56,7 @@ impl Stage for Plot {
     }
 
     fn params(&self) -> serde_json::Value {
-        // Serialising plain config structs cannot fail; Null would still give a valid key.
-        serde_json::to_value(&self.params).unwrap_or(serde_json::Value::Null)
+        params_json(&self.params)
     }
 
     fn modules(&self) -> Vec<String> {

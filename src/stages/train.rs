@@ -5,14 +5,15 @@
 //! (epoch, train_loss, val_loss) and `train.json` (the [`TrainRecord`]: goal, gaits, action
 //! kind, losses).
 
+use std::collections::BTreeMap;
 use std::path::Path;
 
-use serde_json::json;
+use serde::Serialize;
 
 use crate::config::schema::{DaggerInit, Loss, NetworkSection, TrainSection};
 use crate::config::Resolved;
 use crate::dataset::{Dataset, DatasetSidecar, SIDECAR_FILE};
-use crate::engine::stage::{Stage, StageContext, StageError, StageInstance, Summary};
+use crate::engine::stage::{params_json, Stage, StageContext, StageError, StageInstance, Summary};
 use crate::goal::GoalSpec;
 use crate::policy::{
     fine_tune_with_progress, train_with_progress, BcDataset, LossKind, NetworkConfig,
@@ -30,20 +31,42 @@ use super::train_record::{TrainRecord, TRAIN_RECORD_FILE};
 /// Folder of the trained policy inside the stage output.
 pub const POLICY_DIR: &str = "policy";
 
-/// Training of one policy for one seed.
-pub struct TrainStage {
-    params: serde_json::Value,
-    policy: String,
-    goal: GoalSpec,
+/// Everything a training reads from the experiment, and nothing else: serialised, it is the
+/// stage key's params (the config sections under their config paths, so `why` names a change
+/// by its key and line).
+#[derive(Debug, Clone, Serialize)]
+pub struct TrainParams {
     network: NetworkSection,
     train: TrainSection,
-    seed: u64,
-    /// DAgger round (0: behaviour cloning on collect alone).
+    /// The one goal trained, under its config path `goals.<policy>`.
+    goals: BTreeMap<String, GoalSpec>,
+    policy: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    bc_baseline: Option<BcBaselineParams>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    dagger: Option<DaggerRoundParams>,
+}
+
+/// The DAgger baseline's training: as many labels as round `labels_of_round`'s policy saw.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct BcBaselineParams {
+    labels_of_round: u32,
+}
+
+/// A DAgger round's training.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct DaggerRoundParams {
     round: u32,
     init: DaggerInit,
-    /// The DAgger baseline: behaviour cloning on collect and `collect_more`, as many labels as
-    /// round `round`'s policy saw.
-    bc_baseline: bool,
+    /// `[dagger] fine_tune_epochs`, when a fine-tuning round has it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    epochs: Option<u32>,
+}
+
+/// Training of one policy for one seed.
+pub struct TrainStage {
+    params: TrainParams,
+    seed: u64,
 }
 
 impl TrainStage {
@@ -55,18 +78,16 @@ impl TrainStage {
             .get(policy)
             .cloned()
             .ok_or_else(|| format!("no goal `{policy}` in [goals]"))?;
-        let mut params = resolved.subset(&["network", "train", &format!("goals.{policy}")]);
-        params["policy"] = json!(policy);
         Ok(Self {
-            params,
-            policy: policy.to_string(),
-            goal,
-            network: cfg.network.clone(),
-            train: cfg.train.clone(),
+            params: TrainParams {
+                network: cfg.network.clone(),
+                train: cfg.train.clone(),
+                goals: BTreeMap::from([(policy.to_string(), goal)]),
+                policy: policy.to_string(),
+                bc_baseline: None,
+                dagger: None,
+            },
             seed,
-            round: 0,
-            init: DaggerInit::Scratch,
-            bc_baseline: false,
         })
     }
 
@@ -79,9 +100,9 @@ impl TrainStage {
         round: u32,
     ) -> Result<Self, StageError> {
         let mut stage = Self::new(resolved, policy, seed)?;
-        stage.round = round;
-        stage.bc_baseline = true;
-        stage.params["bc_baseline"] = json!({ "labels_of_round": round });
+        stage.params.bc_baseline = Some(BcBaselineParams {
+            labels_of_round: round,
+        });
         Ok(stage)
     }
 
@@ -95,21 +116,51 @@ impl TrainStage {
         init: DaggerInit,
     ) -> Result<Self, StageError> {
         let mut stage = Self::new(resolved, policy, seed)?;
-        stage.round = round;
-        stage.init = init;
-        stage.params["dagger"] = json!({ "round": round, "init": init });
-        if init == DaggerInit::FineTune {
-            if let Some(e) = resolved
+        let epochs = match init {
+            DaggerInit::FineTune => resolved
                 .config
                 .dagger
                 .as_ref()
-                .and_then(|d| d.fine_tune_epochs)
-            {
-                stage.train.epochs = e;
-                stage.params["dagger"]["epochs"] = json!(e);
-            }
-        }
+                .and_then(|d| d.fine_tune_epochs),
+            DaggerInit::Scratch => None,
+        };
+        stage.params.dagger = Some(DaggerRoundParams {
+            round,
+            init,
+            epochs,
+        });
         Ok(stage)
+    }
+
+    /// The goal trained.
+    fn goal(&self) -> &GoalSpec {
+        self.params
+            .goals
+            .values()
+            .next()
+            .expect("a training has its goal")
+    }
+
+    /// The DAgger round (0: behaviour cloning on collect, or the baseline).
+    fn round_index(&self) -> u32 {
+        match (&self.params.dagger, &self.params.bc_baseline) {
+            (Some(d), _) => d.round,
+            (None, Some(b)) => b.labels_of_round,
+            (None, None) => 0,
+        }
+    }
+
+    /// How the policy starts: fine-tuning only in a fine-tuning round, never for the baseline.
+    fn init(&self) -> DaggerInit {
+        self.params.dagger.map(|d| d.init).unwrap_or_default()
+    }
+
+    /// Epochs to train: `[dagger] fine_tune_epochs` in a fine-tuning round, else `[train]`'s.
+    fn epochs(&self) -> u32 {
+        self.params
+            .dagger
+            .and_then(|d| d.epochs)
+            .unwrap_or(self.params.train.epochs)
     }
 
     /// The training rows: collect's, then each upstream DAgger round's (or the baseline's
@@ -165,7 +216,7 @@ impl Stage for TrainStage {
     }
 
     fn params(&self) -> serde_json::Value {
-        self.params.clone()
+        params_json(&self.params)
     }
 
     fn modules(&self) -> Vec<String> {
@@ -185,46 +236,52 @@ impl Stage for TrainStage {
             .ok_or("train needs a collect stage upstream")?;
         let (_, schema) = DatasetSidecar::read(&collect.dir.join(DATASET_DIR).join(SIDECAR_FILE))?;
         let schema = &schema;
-        let inputs = input_columns(schema, &self.goal.blocks)?;
+        let inputs = input_columns(schema, &self.goal().blocks)?;
         let layout = input_layout(&inputs)?;
-        let (action_cols, out_layout) = output_columns(schema, self.network.action)?;
+        let (action_cols, out_layout) = output_columns(schema, self.params.network.action)?;
         let names: Vec<&str> = inputs.iter().map(|(n, _)| n.as_str()).collect();
         let (data, n_rows) = self.training_data(ctx, &names, &action_cols)?;
         let a = data.action_width();
         let network = NetworkConfig {
-            hidden: self.network.hidden.iter().map(|h| *h as usize).collect(),
+            hidden: self
+                .params
+                .network
+                .hidden
+                .iter()
+                .map(|h| *h as usize)
+                .collect(),
         };
         let config = TrainConfig {
-            learning_rate: self.train.lr,
-            weight_decay: self.train.weight_decay,
-            dropout: self.train.dropout,
-            batch_size: self.train.batch_size as usize,
-            epochs: self.train.epochs as usize,
-            loss: match self.train.loss {
+            learning_rate: self.params.train.lr,
+            weight_decay: self.params.train.weight_decay,
+            dropout: self.params.train.dropout,
+            batch_size: self.params.train.batch_size as usize,
+            epochs: self.epochs() as usize,
+            loss: match self.params.train.loss {
                 Loss::L1 => LossKind::L1,
                 Loss::Mse => LossKind::Mse,
                 Loss::SmoothL1 => LossKind::SmoothL1,
             },
-            validation_fraction: self.train.val_fraction,
-            patience: self.train.early_stopping_patience.map(|p| p as usize),
-            keep_weights: self.train.keep_weights,
+            validation_fraction: self.params.train.val_fraction,
+            patience: self
+                .params
+                .train
+                .early_stopping_patience
+                .map(|p| p as usize),
+            keep_weights: self.params.train.keep_weights,
             seed: self.seed,
             threads: 1,
             show_progress: false,
             ..TrainConfig::default()
         };
         let bar = ctx.progress(config.epochs as u64, &format!("epochs ({n_rows} rows)"));
-        let init = if self.bc_baseline {
-            DaggerInit::Scratch
-        } else {
-            self.init
-        };
+        let init = self.init();
         let outcome = match (init, ctx.upstream_of("train").next()) {
             (DaggerInit::FineTune, Some(previous)) => {
                 let from = PolicyCheckpoint::load(&previous.dir.join(POLICY_DIR))?;
                 fine_tune_with_progress(&from, &data, &config, &bar)?
             }
-            (DaggerInit::FineTune, None) if self.round > 0 && !self.bc_baseline => {
+            (DaggerInit::FineTune, None) if self.params.dagger.is_some() => {
                 return Err("a fine-tuning round needs the previous round's train upstream".into())
             }
             _ => train_with_progress(&data, &layout, &out_layout, &network, &config, &bar)?,
@@ -257,29 +314,32 @@ impl Stage for TrainStage {
             .filter_map(|e| e.val_loss)
             .fold(f64::INFINITY, f64::min);
         TrainRecord {
-            policy: self.policy.clone(),
+            policy: self.params.policy.clone(),
             seed: self.seed,
-            round: self.round,
-            goal: self.goal.clone(),
+            round: self.round_index(),
+            goal: self.goal().clone(),
             gaits: schema.gaits().to_vec(),
             observation: schema.state_layout().name().to_string(),
-            action: self.network.action,
+            action: self.params.network.action,
             inputs: inputs.len(),
             outputs: a,
             rows: n_rows as u64,
             final_train_loss: last.map(|e| e.train_loss),
             final_val_loss: last.and_then(|e| e.val_loss),
             best_val_loss: best_val.is_finite().then_some(best_val),
-            keep_weights: self.train.keep_weights,
+            keep_weights: self.params.train.keep_weights,
             kept_val_loss: outcome.checkpoint.metadata.kept_val_loss,
-            bc_baseline: self.bc_baseline,
+            bc_baseline: self.params.bc_baseline.is_some(),
         }
         .write(out)?;
         // The view gets a runnable copy: `gaitlab episode --controller policy --policy <dir>`.
-        let view = match (self.round, self.bc_baseline) {
-            (_, true) => format!("policies/{}_seed{}_bc_baseline", self.policy, self.seed),
-            (0, false) => format!("policies/{}_seed{}", self.policy, self.seed),
-            (r, false) => format!("policies/{}_seed{}_round{r}", self.policy, self.seed),
+        let view = match (self.round_index(), self.params.bc_baseline.is_some()) {
+            (_, true) => format!(
+                "policies/{}_seed{}_bc_baseline",
+                self.params.policy, self.seed
+            ),
+            (0, false) => format!("policies/{}_seed{}", self.params.policy, self.seed),
+            (r, false) => format!("policies/{}_seed{}_round{r}", self.params.policy, self.seed),
         };
         // Wall time goes to the manifest (via `show`): outputs are a function of the key alone.
         let mut s = Summary::default()

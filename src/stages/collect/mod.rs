@@ -15,12 +15,13 @@ use std::path::Path;
 use std::sync::Arc;
 
 use rayon::prelude::*;
+use serde::Serialize;
 use serde_json::json;
 
-use crate::config::schema::{ExpertSection, RolloutSection, SimSection};
+use crate::config::schema::{ExpertSection, RobotSection, RolloutSection, SimSection};
 use crate::config::Resolved;
 use crate::dataset::{foot_labels, DatasetSchema, DatasetWriter, PdGains, SchemaSpec};
-use crate::engine::stage::{Stage, StageContext, StageError, StageInstance, Summary};
+use crate::engine::stage::{params_json, Stage, StageContext, StageError, StageInstance, Summary};
 use crate::goal::GoalBlock;
 use crate::robot::RobotDescription;
 use crate::stages::code_not_run::code_not_run;
@@ -40,15 +41,26 @@ const TARGET_BATCH: u32 = 16;
 /// Folder of the dataset inside the stage output.
 pub const DATASET_DIR: &str = "dataset";
 
-/// The collect stage of one experiment.
-pub struct CollectStage {
-    params: serde_json::Value,
-    robot: RobotSource,
+/// Everything collect reads from the experiment and the robot folder: serialised, it is the
+/// stage key's params (config sections under their config paths).
+#[derive(Debug, Clone, Serialize)]
+pub struct CollectParams {
+    robot: RobotSection,
     expert: ExpertSection,
     rollout: RolloutSection,
     sim: SimSection,
-    gaits: Vec<String>,
-    extra_blocks: Vec<GoalBlock>,
+    /// `{file: blake3}` of every file the robot loader read: they live outside src/.
+    robot_files: serde_json::Value,
+    stored_contact_horizon: usize,
+    /// Only experiments that declare an optional block store it (and key on it).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    stored_optional_goal_blocks: Vec<GoalBlock>,
+}
+
+/// The collect stage of one experiment.
+pub struct CollectStage {
+    params: CollectParams,
+    robot: RobotSource,
 }
 
 /// Gaits of the dataset: the rollout's gait names in sorted order (the one-hot layout).
@@ -59,32 +71,35 @@ pub fn dataset_gaits(rollout: &RolloutSection) -> Vec<String> {
 impl CollectStage {
     /// The stage for a resolved experiment.
     pub fn from_resolved(resolved: &Resolved) -> Result<Self, StageError> {
-        let mut params = resolved.subset(&["robot", "expert", "rollout", "sim"]);
-        // Robot files live outside src/: their content is part of the key.
         let (_, robot_files) = load_robot(resolved)?;
-        params["robot_files"] = robot_files;
-        params["stored_contact_horizon"] = json!(STORED_CONTACT_HORIZON);
         let cfg = &resolved.config;
         let declared: Vec<GoalBlock> = cfg
             .goals
             .values()
             .flat_map(|g| g.blocks.iter().copied())
             .collect();
-        let extra_blocks = optional_blocks(&declared);
-        // Only experiments that declare an optional block store it (and key on it).
-        if !extra_blocks.is_empty() {
-            params["stored_optional_goal_blocks"] =
-                json!(extra_blocks.iter().map(|b| b.name()).collect::<Vec<_>>());
-        }
         Ok(Self {
-            params,
+            params: CollectParams {
+                robot: cfg.robot.clone(),
+                expert: cfg.expert.clone(),
+                rollout: cfg.rollout.clone(),
+                sim: cfg.sim.clone(),
+                robot_files,
+                stored_contact_horizon: STORED_CONTACT_HORIZON,
+                stored_optional_goal_blocks: optional_blocks(&declared),
+            },
             robot: RobotSource::of(resolved),
-            expert: cfg.expert.clone(),
-            rollout: cfg.rollout.clone(),
-            sim: cfg.sim.clone(),
-            gaits: dataset_gaits(&cfg.rollout),
-            extra_blocks,
         })
+    }
+
+    /// The params of the key (collect_more extends them).
+    pub fn key_params(&self) -> &CollectParams {
+        &self.params
+    }
+
+    /// The rollout distribution.
+    pub fn rollout(&self) -> &RolloutSection {
+        &self.params.rollout
     }
 }
 
@@ -143,7 +158,7 @@ impl Stage for CollectStage {
     }
 
     fn params(&self) -> serde_json::Value {
-        self.params.clone()
+        params_json(&self.params)
     }
 
     fn modules(&self) -> Vec<String> {
@@ -152,13 +167,13 @@ impl Stage for CollectStage {
     }
 
     fn modules_not_run(&self) -> Vec<String> {
-        code_not_run(&self.expert, &self.sim)
+        code_not_run(&self.params.expert, &self.params.sim)
     }
 
     fn run(&self, ctx: &StageContext<'_>, out: &Path) -> Result<Summary, StageError> {
         let rctx = self.rollout_context()?;
         let schema = rctx.schema.clone();
-        let n = self.rollout.n_rollouts;
+        let n = self.params.rollout.n_rollouts;
         let bar = ctx.progress(n as u64, "rollouts");
         let start = std::time::Instant::now();
         let run = |i: u32| {
@@ -166,11 +181,11 @@ impl Stage for CollectStage {
             bar.inc(1);
             r
         };
-        let results: Vec<Result<rollout::RolloutResult, String>> = match self.rollout.target_samples
-        {
-            None => (0..n).into_par_iter().map(run).collect(),
-            Some(target) => rollouts_towards(&run, 0..n, target),
-        };
+        let results: Vec<Result<rollout::RolloutResult, String>> =
+            match self.params.rollout.target_samples {
+                None => (0..n).into_par_iter().map(run).collect(),
+                Some(target) => rollouts_towards(&run, 0..n, target),
+            };
         bar.finish_and_clear();
         let mut kept = 0usize;
         let mut discarded: BTreeMap<String, usize> = BTreeMap::new();
@@ -220,12 +235,18 @@ impl CollectStage {
     /// What every rollout of this stage runs with: the robot, expert, distribution and schema.
     fn rollout_context(&self) -> Result<RolloutContext, StageError> {
         let desc = Arc::new(self.robot.load()?);
-        let schema = Arc::new(dataset_schema(&desc, &self.gaits, &self.extra_blocks)?);
+        let p = &self.params;
+        let gaits = dataset_gaits(&p.rollout);
+        let schema = Arc::new(dataset_schema(
+            &desc,
+            &gaits,
+            &p.stored_optional_goal_blocks,
+        )?);
         Ok(RolloutContext {
             desc,
-            expert: self.expert.clone(),
-            rollout: self.rollout.clone(),
-            sim: self.sim.clone(),
+            expert: p.expert.clone(),
+            rollout: p.rollout.clone(),
+            sim: p.sim.clone(),
             schema,
             contact_horizon: STORED_CONTACT_HORIZON,
         })

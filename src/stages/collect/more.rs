@@ -7,16 +7,16 @@
 
 use std::path::Path;
 
+use serde::Serialize;
 use serde_json::json;
 
 use crate::config::Resolved;
 use crate::dataset::DatasetWriter;
-use crate::engine::stage::{Stage, StageContext, StageError, Summary};
-use crate::stages::code_not_run::code_not_run;
+use crate::engine::stage::{params_json, Stage, StageContext, StageError, Summary};
 use crate::stages::train_record::TrainRecord;
 
 use super::rollout::run_rollout;
-use super::{rollouts_towards, CollectStage, DATASET_DIR};
+use super::{rollouts_towards, CollectParams, CollectStage, DATASET_DIR};
 
 /// Stage name of the extra data.
 pub const COLLECT_MORE_STAGE: &str = "collect_more";
@@ -25,18 +25,38 @@ pub const COLLECT_MORE_STAGE: &str = "collect_more";
 /// distribution losing nearly every rollout reaches.
 const MAX_ROLLOUT_FACTOR: u32 = 50;
 
+/// The extension's key params: collect's, and whose labels it matches.
+#[derive(Debug, Clone, Serialize)]
+pub struct CollectMoreParams {
+    #[serde(flatten)]
+    collect: CollectParams,
+    labels_of: LabelsOf,
+}
+
+/// The training whose label count the extension matches.
+#[derive(Debug, Clone, Serialize)]
+pub struct LabelsOf {
+    policy: String,
+    round: u32,
+}
+
 /// The extra rollouts of one goal and seed's baseline.
 pub struct CollectMoreStage {
     base: CollectStage,
-    params: serde_json::Value,
+    params: CollectMoreParams,
 }
 
 impl CollectMoreStage {
     /// The extension for goal `policy`, sized by its training after round `round`.
     pub fn new(resolved: &Resolved, policy: &str, round: u32) -> Result<Self, StageError> {
         let base = CollectStage::from_resolved(resolved)?;
-        let mut params = base.params.clone();
-        params["labels_of"] = json!({ "policy": policy, "round": round });
+        let params = CollectMoreParams {
+            collect: base.key_params().clone(),
+            labels_of: LabelsOf {
+                policy: policy.to_string(),
+                round,
+            },
+        };
         Ok(Self { base, params })
     }
 }
@@ -69,7 +89,7 @@ impl Stage for CollectMoreStage {
     }
 
     fn params(&self) -> serde_json::Value {
-        self.params.clone()
+        params_json(&self.params)
     }
 
     fn modules(&self) -> Vec<String> {
@@ -78,7 +98,7 @@ impl Stage for CollectMoreStage {
     }
 
     fn modules_not_run(&self) -> Vec<String> {
-        code_not_run(&self.base.expert, &self.base.sim)
+        self.base.modules_not_run()
     }
 
     fn run(&self, ctx: &StageContext<'_>, out: &Path) -> Result<Summary, StageError> {

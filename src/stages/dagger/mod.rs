@@ -15,12 +15,13 @@ use std::sync::Arc;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
+use serde::Serialize;
 use serde_json::json;
 
-use crate::config::schema::{DaggerInit, ExpertSection, RolloutSection, SimSection};
+use crate::config::schema::{DaggerInit, ExpertSection, RobotSection, RolloutSection, SimSection};
 use crate::config::Resolved;
 use crate::dataset::{ConstantColumn, DatasetSchema, DatasetSidecar, DatasetWriter, SIDECAR_FILE};
-use crate::engine::stage::{Stage, StageContext, StageError, StageInstance, Summary};
+use crate::engine::stage::{params_json, Stage, StageContext, StageError, StageInstance, Summary};
 use crate::eval::{policy_controller, PolicyStart};
 use crate::expert::build_expert;
 use crate::goal::GoalSpec;
@@ -44,22 +45,41 @@ use driver::DaggerDriver;
 /// File of a round's episode statistics inside its output.
 pub const DAGGER_INFO_FILE: &str = "dagger.json";
 
-/// One DAgger round for one goal and seed.
-pub struct DaggerStage {
-    params: serde_json::Value,
-    robot: RobotSource,
+/// Everything a DAgger round reads from the experiment and the robot folder: serialised, it
+/// is the stage key's params. Only what this round does: more rounds later leave rounds 1..k
+/// cached.
+#[derive(Debug, Clone, Serialize)]
+pub struct DaggerParams {
+    robot: RobotSection,
     expert: ExpertSection,
     sim: SimSection,
+    /// `{file: blake3}` of every file the robot loader read.
+    robot_files: serde_json::Value,
+    /// The rollout distribution the round's episodes are drawn from.
     distribution: RolloutSection,
-    goal: GoalSpec,
-    action: ActionKind,
+    round: RoundParams,
+}
+
+/// What makes one round: whose policy, which round, its expert share and episodes.
+#[derive(Debug, Clone, Serialize)]
+pub struct RoundParams {
     policy: String,
-    seed: u64,
     round: u32,
+    /// β, the expert's share of the executed torque.
     beta: f64,
     episodes: u32,
     episode_s: f64,
     pushes: bool,
+    action: ActionKind,
+}
+
+/// One DAgger round for one goal and seed.
+pub struct DaggerStage {
+    params: DaggerParams,
+    robot: RobotSource,
+    /// The policy's goal: its training (upstream) keys on it.
+    goal: GoalSpec,
+    seed: u64,
 }
 
 impl DaggerStage {
@@ -76,35 +96,27 @@ impl DaggerStage {
             .ok_or_else(|| format!("no goal `{policy}` in [goals]"))?;
         let distribution = d.episode_distribution(&cfg.rollout);
         let beta = d.beta_of(round);
-        // Only what this round does: more rounds later leave rounds 1..k cached.
-        let mut params = resolved.subset(&["robot", "expert", "sim"]);
         let (_, robot_files) = load_robot(resolved)?;
-        params["robot_files"] = robot_files;
-        params["distribution"] = serde_json::to_value(&distribution)?;
-        params["round"] = json!({
-            "policy": policy,
-            "round": round,
-            "beta": beta,
-            "episodes": d.episodes_per_round,
-            "episode_s": d.episode_s,
-            "pushes": d.pushes,
-            "action": cfg.network.action,
-        });
         Ok(Self {
-            params,
+            params: DaggerParams {
+                robot: cfg.robot.clone(),
+                expert: cfg.expert.clone(),
+                sim: cfg.sim.clone(),
+                robot_files,
+                distribution,
+                round: RoundParams {
+                    policy: policy.to_string(),
+                    round,
+                    beta,
+                    episodes: d.episodes_per_round,
+                    episode_s: d.episode_s,
+                    pushes: d.pushes,
+                    action: cfg.network.action,
+                },
+            },
             robot: RobotSource::of(resolved),
-            expert: cfg.expert.clone(),
-            sim: cfg.sim.clone(),
-            distribution,
             goal,
-            action: cfg.network.action,
-            policy: policy.to_string(),
             seed,
-            round,
-            beta,
-            episodes: d.episodes_per_round,
-            episode_s: d.episode_s,
-            pushes: d.pushes,
         })
     }
 }
@@ -127,7 +139,7 @@ impl DaggerStage {
         seed: u64,
     ) -> Result<RoundEpisode, String> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let segments = sample_segments(&self.distribution, &mut rng);
+        let segments = sample_segments(&self.params.distribution, &mut rng);
         let first = segments
             .first()
             .ok_or("[rollout] segments_per_rollout is 0")?
@@ -135,13 +147,13 @@ impl DaggerStage {
         let command = [first.vx, first.vy, 0.0];
         let expert = build_expert(
             desc,
-            &self.expert,
+            &self.params.expert,
             &first.gait,
             command,
             STORED_CONTACT_HORIZON,
         )
         .map_err(|e| e.to_string())?;
-        let id = self.round * ROUND_ID_BASE + index;
+        let id = self.params.round.round * ROUND_ID_BASE + index;
         let recorder = Recorder::new(
             expert,
             &segments,
@@ -149,7 +161,7 @@ impl DaggerStage {
             desc.torque_limits.clone(),
             id,
             false,
-            self.distribution.sample_every_ticks as usize,
+            self.params.distribution.sample_every_ticks as usize,
             STORED_CONTACT_HORIZON,
             None,
         );
@@ -161,10 +173,10 @@ impl DaggerStage {
         let blocks = &self.goal.blocks;
         let (controller, _) = policy_controller(
             desc,
-            &self.expert,
+            &self.params.expert,
             policy.clone(),
             blocks,
-            self.action,
+            self.params.round.action,
             schema,
             &start,
         )
@@ -173,25 +185,25 @@ impl DaggerStage {
             recorder,
             controller,
             &segments,
-            self.beta,
-            self.action,
+            self.params.round.beta,
+            self.params.round.action,
             (&desc.policy_kp, &desc.policy_kd),
             desc.torque_limits.clone(),
         );
         // Torques are mixed by the driver; the simulator applies them as they are.
-        let mut sim =
-            Simulator::new(desc.clone(), sim_options(&self.sim)).map_err(|e| e.to_string())?;
-        if self.pushes {
+        let mut sim = Simulator::new(desc.clone(), sim_options(&self.params.sim))
+            .map_err(|e| e.to_string())?;
+        if self.params.round.pushes {
             let pushes = crate::eval::grid::push_schedule(
-                &self.distribution.pushes,
+                &self.params.distribution.pushes,
                 &desc.base_link(),
                 0.0,
-                self.episode_s,
+                self.params.round.episode_s,
                 &mut rng,
             );
             sim.set_pushes(pushes).map_err(|e| e.to_string())?;
         }
-        let opts = EpisodeOptions::for_robot(desc, self.episode_s);
+        let opts = EpisodeOptions::for_robot(desc, self.params.round.episode_s);
         let out = run_episode(&mut sim, &mut driver, &opts).map_err(|e| e.to_string())?;
         if let Some(e) = driver.recorder.error.take() {
             return Err(e);
@@ -215,7 +227,7 @@ impl Stage for DaggerStage {
     }
 
     fn params(&self) -> serde_json::Value {
-        self.params.clone()
+        params_json(&self.params)
     }
 
     fn modules(&self) -> Vec<String> {
@@ -224,7 +236,7 @@ impl Stage for DaggerStage {
     }
 
     fn modules_not_run(&self) -> Vec<String> {
-        code_not_run(&self.expert, &self.sim)
+        code_not_run(&self.params.expert, &self.params.sim)
     }
 
     fn run(&self, ctx: &StageContext<'_>, out: &Path) -> Result<Summary, StageError> {
@@ -249,9 +261,9 @@ impl Stage for DaggerStage {
             .next()
             .ok_or("dagger needs the previous round's train stage upstream")?;
         let policy = Policy::load(&train.dir.join(POLICY_DIR))?;
-        let bar = ctx.progress(self.episodes as u64, "episodes");
+        let bar = ctx.progress(self.params.round.episodes as u64, "episodes");
         let start = std::time::Instant::now();
-        let episodes: Vec<Result<RoundEpisode, String>> = (0..self.episodes)
+        let episodes: Vec<Result<RoundEpisode, String>> = (0..self.params.round.episodes)
             .into_par_iter()
             .map(|i| {
                 let seed = super::seeds::item_seed(ctx.draw_key, i as u64);
@@ -278,25 +290,25 @@ impl Stage for DaggerStage {
         if writer.is_empty() {
             return Err(format!(
                 "dagger round {}: no rows (every episode ended before its first sample)",
-                self.round
+                self.params.round.round
             )
             .into());
         }
-        writer.set_attribute("dagger_round", json!(self.round));
-        writer.set_attribute("expert_share", json!(self.beta));
+        writer.set_attribute("dagger_round", json!(self.params.round.round));
+        writer.set_attribute("expert_share", json!(self.params.round.beta));
         let written = writer.finish_with(
             &out.join(DATASET_DIR),
             &[
-                ("round", ConstantColumn::U32(self.round)),
-                ("expert_share", ConstantColumn::F64(self.beta)),
+                ("round", ConstantColumn::U32(self.params.round.round)),
+                ("expert_share", ConstantColumn::F64(self.params.round.beta)),
             ],
         )?;
         let info = json!({
-            "policy": self.policy,
+            "policy": self.params.round.policy,
             "seed": self.seed,
-            "round": self.round,
-            "expert_share": self.beta,
-            "episodes": self.episodes,
+            "round": self.params.round.round,
+            "expert_share": self.params.round.beta,
+            "episodes": self.params.round.episodes,
             "episodes_fallen": fallen,
             "fallen_by_reason": by_reason,
             "mean_survival_s": mean_survival,
@@ -317,7 +329,7 @@ impl Stage for DaggerStage {
                 DAGGER_INFO_FILE,
                 format!(
                     "dagger/{}_seed{}_round{}.json",
-                    self.policy, self.seed, self.round
+                    self.params.round.policy, self.seed, self.params.round.round
                 ),
             ))
     }
