@@ -138,6 +138,13 @@ fn a_source_edit_rekeys_exactly_the_stages_whose_code_reaches_it() {
         changed(&g0, &quiet)
     );
 
+    // Loading and validating the experiment run before any stage, which keys on the values
+    // they produce: an edit to that code rekeys nothing (a stage that reached it would).
+    for file in ["config/loading.rs", "config/validate.rs", "config/spans.rs"] {
+        let g = graph(&[], &self::edited(&src, file));
+        assert!(changed(&g0, &g).is_empty(), "{file}: {:?}", changed(&g0, &g));
+    }
+
     // eval expands its grids with config/schema.rs (EvalGrid, Sweep::values).
     let mut edited = src.clone();
     let schema = edited.get_mut("config/schema.rs").unwrap();

@@ -9,110 +9,11 @@ use figment::value::{Dict, Map, Value as FValue};
 use figment::{error::Kind, Figment, Metadata, Profile, Provider, Source};
 
 use super::error::{ConfigError, Diagnostic, Location, Origin};
+use super::resolved::{Provenance, Resolved};
 use super::schema::Config;
 use super::spans::{location_in, Part, SourceFile};
 use super::suggest::closest;
 use super::validate::{Checker, Validate, Violation};
-
-/// A fully resolved experiment: the typed config plus where each value came from.
-#[derive(Debug, Clone)]
-pub struct Resolved {
-    /// The typed, validated configuration.
-    pub config: Config,
-    /// The experiment file as given.
-    pub path: PathBuf,
-    /// Every file that took part, in merge order (parents first, the experiment file last).
-    pub files: Vec<PathBuf>,
-    /// The `--set` arguments, in order.
-    pub sets: Vec<String>,
-    /// Origin of every value that a file or `--set` provided.
-    pub provenance: Provenance,
-    /// The resolved configuration (defaults included) as JSON, for key subsets and diffs.
-    pub value: serde_json::Value,
-}
-
-impl Resolved {
-    /// The sub-tree of the resolved configuration made of the given dotted paths
-    /// (`["network", "train.lr", "goals.con"]`), in the same nesting as the config, so that a
-    /// change inside it can be named by its config key. An element of an array of tables is
-    /// selected by index or by its `name` (`eval.in_dist`; prefer the name, so reordering grids
-    /// does not change keys). Paths that do not exist are left out.
-    pub fn subset(&self, paths: &[&str]) -> serde_json::Value {
-        let mut out = serde_json::Value::Object(serde_json::Map::new());
-        for p in paths {
-            let segs: Vec<&str> = p.split('.').filter(|s| !s.is_empty()).collect();
-            let Some(v) = lookup(&self.value, &segs) else {
-                continue;
-            };
-            insert_path(&mut out, &segs, v.clone());
-        }
-        out
-    }
-}
-
-fn lookup<'a>(v: &'a serde_json::Value, segs: &[&str]) -> Option<&'a serde_json::Value> {
-    let mut cur = v;
-    for s in segs {
-        cur = match cur {
-            serde_json::Value::Object(m) => m.get(*s)?,
-            serde_json::Value::Array(a) => match s.parse::<usize>() {
-                Ok(i) => a.get(i)?,
-                Err(_) => a
-                    .iter()
-                    .find(|x| x.get("name").and_then(|n| n.as_str()) == Some(*s))?,
-            },
-            _ => return None,
-        };
-    }
-    Some(cur)
-}
-
-fn insert_path(out: &mut serde_json::Value, segs: &[&str], v: serde_json::Value) {
-    let Some((last, init)) = segs.split_last() else {
-        *out = v;
-        return;
-    };
-    let mut cur = out;
-    for s in init {
-        let serde_json::Value::Object(m) = cur else {
-            return;
-        };
-        cur = m
-            .entry(s.to_string())
-            .or_insert_with(|| serde_json::Value::Object(serde_json::Map::new()));
-    }
-    if let serde_json::Value::Object(m) = cur {
-        m.insert(last.to_string(), v);
-    }
-}
-
-/// Where each configured value came from, by dotted key path.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Provenance {
-    entries: BTreeMap<String, Location>,
-}
-
-impl Provenance {
-    /// The origin of `key`, or of its nearest ancestor that was set explicitly; `default` when
-    /// no file or `--set` provided it.
-    pub fn get(&self, key: &str) -> Location {
-        let mut k = key;
-        loop {
-            if let Some(loc) = self.entries.get(k) {
-                return loc.clone();
-            }
-            match k.rfind('.') {
-                Some(i) => k = &k[..i],
-                None => return Location::of(Origin::Default),
-            }
-        }
-    }
-
-    /// Every recorded leaf and its origin.
-    pub fn iter(&self) -> impl Iterator<Item = (&String, &Location)> {
-        self.entries.iter()
-    }
-}
 
 /// Loads `path`, applies its `extends` chain and the `--set` overrides, deserialises and
 /// validates. Every error names the file, line and key.

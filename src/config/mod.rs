@@ -11,11 +11,13 @@
 
 pub mod error;
 pub mod loading;
+pub mod resolved;
 pub mod schema;
 pub mod spans;
 pub mod suggest;
 pub mod validate;
 
 pub use error::{ConfigError, Diagnostic, Location, Origin};
-pub use loading::{load, Provenance, Resolved};
+pub use loading::load;
+pub use resolved::{Provenance, Resolved};
 pub use schema::Config;
