@@ -145,7 +145,7 @@ pub enum Command {
     #[command(subcommand)]
     Robot(RobotCommand),
     /// Run one closed-loop episode and report survival, velocity and contact statistics.
-    Episode(super::episode_cmd::EpisodeArgs),
+    Episode(super::episode_args::EpisodeArgs),
     /// Datasets written by the collect stage.
     #[command(subcommand)]
     Dataset(DatasetCommand),

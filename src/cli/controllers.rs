@@ -2,24 +2,14 @@
 
 use std::sync::Arc;
 
-use super::episode_cmd::EpisodeArgs;
+use super::episode_args::EpisodeArgs;
+use super::episode_controller::{default_expert_section, EpisodeController};
 use super::trained_policy::ShadowedPolicy;
 use super::CliError;
-use crate::config::schema::{ExpertKind, ExpertSection};
 use crate::eval::EpisodeSpec;
 use crate::expert::{build_expert, Expert};
 use crate::robot::RobotDescription;
 use crate::sim::{Actuation, Controller, PdHoldController};
-
-/// A controller plus what it can report after the episode.
-pub trait EpisodeController {
-    /// The controller to run.
-    fn as_controller(&mut self) -> &mut dyn Controller;
-    /// Statistics to report (e.g. MPC solve times), if any.
-    fn stats(&self) -> Option<serde_json::Value> {
-        None
-    }
-}
 
 struct Plain<C: Controller>(C);
 
@@ -42,15 +32,6 @@ impl EpisodeController for ExpertController {
 
 /// Names accepted by `--controller`.
 pub const CONTROLLERS: &[&str] = &["stand", "expert", "policy"];
-
-/// The expert section a robot uses when no experiment file says otherwise.
-pub fn default_expert_section(desc: &RobotDescription) -> ExpertSection {
-    let mut section = ExpertSection::default();
-    if desc.feet.len() == 2 {
-        section.kind = ExpertKind::BipedDcm;
-    }
-    section
-}
 
 /// The gait an episode starts with when `--gait` is not given.
 fn default_gait(desc: &RobotDescription) -> &'static str {

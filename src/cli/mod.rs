@@ -3,7 +3,9 @@
 
 pub mod args;
 mod controllers;
+pub mod episode_args;
 pub(crate) mod episode_cmd;
+mod episode_controller;
 pub mod execution_profile;
 pub mod pipeline;
 mod results_index;

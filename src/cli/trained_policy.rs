@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use serde_json::json;
 
-use super::controllers::EpisodeController;
+use super::episode_controller::{default_expert_section, EpisodeController};
 use super::CliError;
 use crate::config::schema::ExpertSection;
 use crate::eval::{policy_controller, EpisodeSpec, PolicyController, PolicyStart};
@@ -153,7 +153,7 @@ impl ShadowedPolicy {
     ) -> Result<(Self, Actuation), CliError> {
         let shadow = shadow || expert_drives;
         let trained = TrainedPolicy::load(dir)?;
-        let section = super::controllers::default_expert_section(desc);
+        let section = default_expert_section(desc);
         let (controller, actuation) = trained.controller(desc, &section, spec)?;
         let expert = if shadow {
             let mut e = build_expert(desc, &section, &spec.gait, [spec.vx, spec.vy, 0.0], 1)
