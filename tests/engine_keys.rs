@@ -142,7 +142,11 @@ fn a_source_edit_rekeys_exactly_the_stages_whose_code_reaches_it() {
     // they produce: an edit to that code rekeys nothing (a stage that reached it would).
     for file in ["config/loading.rs", "config/validate.rs", "config/spans.rs"] {
         let g = graph(&[], &self::edited(&src, file));
-        assert!(changed(&g0, &g).is_empty(), "{file}: {:?}", changed(&g0, &g));
+        assert!(
+            changed(&g0, &g).is_empty(),
+            "{file}: {:?}",
+            changed(&g0, &g)
+        );
     }
 
     // eval expands its grids with config/schema.rs (EvalGrid, Sweep::values).
