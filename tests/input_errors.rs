@@ -123,3 +123,43 @@ fn a_gait_or_robot_the_expert_cannot_drive_fails_at_plan_naming_the_line() {
         "{err}"
     );
 }
+
+#[test]
+fn each_expert_kinds_gait_list_is_what_its_expert_builds_and_names_match_the_config() {
+    use std::sync::Arc;
+
+    use gaitlab::config::schema::{ExpertKind, ExpertSection};
+    use gaitlab::expert::build_expert;
+    use gaitlab::robot::RobotDescription;
+
+    // The pre-run check refuses what `ExpertKind::gaits` leaves out: every name it lists must
+    // build, a name outside it must not, and `as_str` must be the config's own spelling.
+    for (kind, robot) in [
+        (ExpertKind::QuadrupedMpc, "go2"),
+        (ExpertKind::BipedDcm, "bolt"),
+    ] {
+        let desc = Arc::new(
+            RobotDescription::load(&root().join("robots").join(robot)).expect("shipped robot"),
+        );
+        assert_eq!(desc.feet.len(), kind.feet(), "{robot}");
+        let section = ExpertSection {
+            kind,
+            ..ExpertSection::default()
+        };
+        assert_eq!(
+            serde_json::to_value(kind).unwrap(),
+            serde_json::json!(kind.as_str())
+        );
+        for gait in kind.gaits() {
+            assert!(
+                build_expert(&desc, &section, gait, [0.0; 3], 1).is_ok(),
+                "{} lists {gait} but cannot build it",
+                kind.as_str()
+            );
+        }
+        let err = build_expert(&desc, &section, "gallop", [0.0; 3], 1)
+            .err()
+            .expect("no expert gallops");
+        assert!(err.to_string().contains(&kind.gaits().join(", ")), "{err}");
+    }
+}
