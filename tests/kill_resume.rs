@@ -145,3 +145,69 @@ fn a_run_killed_at_several_points_then_resumed_writes_what_an_uninterrupted_run_
         assert!(bytes == &b[f], "{} differs after the kills", f.display());
     }
 }
+
+#[test]
+fn a_run_of_several_files_killed_mid_dag_has_recorded_each_files_finished_stages() {
+    // `plan FILE` and `why` explain a key change against the experiment's index record; a run
+    // of several files must leave one per finished instance under every file's experiment as
+    // it goes, not only at its end.
+    let results = tempfile::tempdir().unwrap();
+    let wide = results.path().join("smoke_wide.toml");
+    std::fs::write(
+        &wide,
+        format!(
+            "extends = [{:?}]\n[experiment]\nname = \"smoke_wide\"\n[network]\nhidden = [24, 24]\n",
+            root().join("experiments/smoke.toml").display().to_string()
+        ),
+    )
+    .unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+        .current_dir(root())
+        .args(["--results"])
+        .arg(results.path())
+        .args(["run", "experiments/smoke.toml"])
+        .arg(&wide)
+        .args(["--no-progress", "--jobs", "2"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("gaitlab starts");
+    assert!(
+        kill_mid_stage(&mut child, results.path(), 3).is_some(),
+        "the run ended before it could be killed"
+    );
+    let index = results.path().join("cache/index");
+    for experiment in ["smoke", "smoke_wide"] {
+        let records: Vec<PathBuf> = std::fs::read_dir(index.join(experiment))
+            .unwrap_or_else(|e| panic!("no index records for `{experiment}`: {e}"))
+            .map(|e| e.unwrap().path())
+            .collect();
+        assert!(!records.is_empty(), "no index records for `{experiment}`");
+        for r in &records {
+            let record: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(r).unwrap()).unwrap();
+            let (instance, key) = (
+                record["instance"].as_str().unwrap(),
+                record["key"].as_str().unwrap(),
+            );
+            let stage = instance.split('/').next().unwrap();
+            assert!(
+                results
+                    .path()
+                    .join("cache")
+                    .join(stage)
+                    .join(key)
+                    .join("manifest.json")
+                    .is_file(),
+                "`{experiment}` records {instance} at {key}, which is not committed"
+            );
+        }
+    }
+    // The shared collect ran once and is recorded under both experiments by its own id.
+    for experiment in ["smoke", "smoke_wide"] {
+        assert!(
+            index.join(experiment).join("collect.json").is_file(),
+            "`{experiment}` has no record of the shared collect"
+        );
+    }
+}

@@ -2,10 +2,11 @@
 //! (shared instances once), then one view and index per variant; `show` tables the variants
 //! with only the parameters that vary.
 
+use std::collections::HashMap;
 use std::io::Write;
 use std::path::Path;
 
-use crate::engine::graph::Node;
+use crate::engine::graph::{Graph, Node};
 use crate::engine::slurm::{SlurmSettings, SubmitOptions};
 use crate::engine::{executor, show, view, Outcome, Pipeline, RunOptions, Store};
 
@@ -45,6 +46,7 @@ pub fn run_sweep(
     let name = format!("{}~sweep", names.join("+"));
     let opts = RunOptions {
         refresh_view: false,
+        index_aliases: index_aliases(variants, graph),
         ..opts.clone()
     };
     let report = match executor_kind {
@@ -120,6 +122,28 @@ pub fn run_sweep(
         });
     }
     Ok(())
+}
+
+/// Merged instance id -> (variant view, its id there) for every variant that has it.
+fn index_aliases(variants: &[Variant], merged: &Graph) -> HashMap<String, Vec<(String, String)>> {
+    let by_key: HashMap<(&str, &str), &str> = merged
+        .nodes()
+        .iter()
+        .map(|n| ((n.stage(), n.key.as_str()), n.id()))
+        .collect();
+    let mut aliases: HashMap<String, Vec<(String, String)>> = HashMap::new();
+    for v in variants {
+        let view = v.view_name();
+        for n in v.experiment.graph.nodes() {
+            if let Some(id) = by_key.get(&(n.stage(), n.key.as_str())) {
+                aliases
+                    .entry(id.to_string())
+                    .or_default()
+                    .push((view.clone(), n.id().to_string()));
+            }
+        }
+    }
+    aliases
 }
 
 /// `show FILE --sweep ...`: the metrics tables of the variants.

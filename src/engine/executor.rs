@@ -1,6 +1,7 @@
 //! Runs a graph: topological order, up to `--jobs` stages at once, cache hits skipped, one lock
 //! per key, progress bars and a closing summary.
 
+use std::collections::HashMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::{mpsc, OnceLock};
 use std::time::{Instant, SystemTime, UNIX_EPOCH};
@@ -36,6 +37,11 @@ pub struct RunOptions {
     /// Write the experiment's index record of each finished instance (a Slurm job leaves that
     /// to its submitter, which knows under which experiment or sweep variant to record it).
     pub record_index: bool,
+    /// Instance id -> (experiment, its id there) of every other experiment to record it
+    /// under as it finishes: a run of several files or of a sweep records each instance under
+    /// every variant that has it, so `plan FILE` and `why` compare against this run even when
+    /// it was killed before its end.
+    pub index_aliases: HashMap<String, Vec<(String, String)>>,
 }
 
 impl Default for RunOptions {
@@ -51,6 +57,7 @@ impl Default for RunOptions {
             command_line: std::env::args().collect(),
             refresh_view: true,
             record_index: true,
+            index_aliases: HashMap::new(),
         }
     }
 }
@@ -379,7 +386,25 @@ fn record(shared: &Shared<'_>, node: &Node) -> Result<(), EngineError> {
     if !shared.opts.record_index {
         return Ok(());
     }
-    record_index(shared.store, shared.experiment, node)
+    record_index(shared.store, shared.experiment, node)?;
+    for (experiment, instance) in shared
+        .opts
+        .index_aliases
+        .get(node.id())
+        .into_iter()
+        .flatten()
+    {
+        index::write(
+            shared.store,
+            experiment,
+            &IndexRecord {
+                instance: instance.clone(),
+                key: node.key.clone(),
+                preimage: node.preimage.clone(),
+            },
+        )?;
+    }
+    Ok(())
 }
 
 fn execute(shared: &Shared<'_>, node: &Node, force: bool) -> Outcome {
