@@ -2,7 +2,7 @@
 //! walking episode (expert + simulator). `cargo bench --bench dcm` prints a markdown table;
 //! `cargo bench --bench dcm -- grid [walk|run]` runs the 23-command walk/run grid (10 s
 //! each), `-- switch` 20 seeded 5-segment walk/run sequences, `-- polar` walking at 0.5 m/s in
-//! 36 directions, `-- trace <gait> <vx> [s] [sw=t:gait,...]` one episode step by step,
+//! 36 directions, `-- trace <gait> <vx> [s] [sw=t:gait,...] [vy=..] [backend=native]` one episode step by step,
 //! `-- replay <eval>/episodes.parquet` an eval's expert episodes again; `name=value` arguments
 //! override expert options (tuning).
 
@@ -16,7 +16,7 @@ use gaitlab::expert::biped::{
     GaitParams, StepperInput, StepperWeights,
 };
 use gaitlab::robot::RobotDescription;
-use gaitlab::sim::{Controller, SimOptions, Simulator, TerminationLimits};
+use gaitlab::sim::{Backend, Controller, SimOptions, Simulator, TerminationLimits};
 use gaitlab::stages::table::read_episode_table;
 use nalgebra::{DVector, Vector2};
 
@@ -68,7 +68,7 @@ fn overrides(args: &[String]) -> BipedExpertOptions {
         };
         let Ok(x) = v.parse::<f64>() else { continue };
         match k {
-            "vy" | "sw" => {}
+            "vy" | "sw" | "backend" => {}
             "minw" => {
                 o.walk.min_width = x;
                 o.run.min_width = x;
@@ -124,7 +124,17 @@ fn trace(args: &[String]) {
     let vx: f64 = args.get(1).and_then(|v| v.parse().ok()).unwrap_or(0.5);
     let seconds: f64 = args.get(2).and_then(|v| v.parse().ok()).unwrap_or(10.0);
     let desc = Arc::new(RobotDescription::load(Path::new("robots/bolt")).unwrap());
-    let mut sim = Simulator::new(desc.clone(), SimOptions::default()).unwrap();
+    // `backend=native`: the same episode on the project's own dynamics (default rapier).
+    let backend = match args.iter().find_map(|a| a.strip_prefix("backend=")) {
+        Some("native") => Backend::Native,
+        Some("rapier") | None => Backend::Rapier,
+        Some(other) => panic!("backend={other}: expected rapier or native"),
+    };
+    let opts = SimOptions {
+        backend,
+        ..SimOptions::default()
+    };
+    let mut sim = Simulator::new(desc.clone(), opts).unwrap();
     sim.set_state(&desc.nominal_q(), &DVector::zeros(desc.model.nv()))
         .unwrap();
     // `trace seq <seed> <seconds>`: a Table II sequence instead of one command.
