@@ -1,8 +1,8 @@
 //! Bolt DCM expert speed: stepper QP solve time (median, p99) and the real-time factor of a
 //! walking episode (expert + simulator). `cargo bench --bench dcm` prints a markdown table;
 //! `cargo bench --bench dcm -- grid [walk|run]` runs the 23-command walk/run grid (10 s
-//! each), `-- switch` 20 seeded 5-segment walk/run sequences, `-- polar` walking at 0.5 m/s in
-//! 36 directions, `-- trace <gait> <vx> [s] [sw=t:gait,...] [vy=..] [backend=native]` one episode step by step,
+//! each), `-- switch` 20 seeded 5-segment walk/run sequences, `-- polar [backend=native]` walking at 0.5 m/s
+//! in 36 directions, `-- trace <gait> <vx> [s] [sw=t:gait,...] [vy=..] [backend=native]` one episode step by step,
 //! `-- replay <eval>/episodes.parquet` an eval's expert episodes again; `name=value` arguments
 //! override expert options (tuning).
 
@@ -13,10 +13,12 @@ use std::time::Instant;
 use gaitlab::expert::biped::{
     grid_commands, nominal_offset, polar_walk, run_expert_episode, run_grid, sample_sequence,
     switch_sequences, BipedDcmExpert, BipedExpertOptions, BipedGait, DcmStepper, GaitCommand,
-    GaitParams, StepperInput, StepperWeights,
+    GaitParams, PolarRow, StepperInput, StepperWeights,
 };
 use gaitlab::robot::RobotDescription;
-use gaitlab::sim::{Backend, Controller, SimOptions, Simulator, TerminationLimits};
+use gaitlab::sim::{
+    run_episode, Backend, Controller, EpisodeOptions, SimOptions, Simulator, TerminationLimits,
+};
 use gaitlab::stages::table::read_episode_table;
 use nalgebra::{DVector, Vector2};
 
@@ -125,13 +127,8 @@ fn trace(args: &[String]) {
     let seconds: f64 = args.get(2).and_then(|v| v.parse().ok()).unwrap_or(10.0);
     let desc = Arc::new(RobotDescription::load(Path::new("robots/bolt")).unwrap());
     // `backend=native`: the same episode on the project's own dynamics (default rapier).
-    let backend = match args.iter().find_map(|a| a.strip_prefix("backend=")) {
-        Some("native") => Backend::Native,
-        Some("rapier") | None => Backend::Rapier,
-        Some(other) => panic!("backend={other}: expected rapier or native"),
-    };
     let opts = SimOptions {
-        backend,
+        backend: backend_arg(args),
         ..SimOptions::default()
     };
     let mut sim = Simulator::new(desc.clone(), opts).unwrap();
@@ -262,10 +259,22 @@ fn switch(args: &[String]) {
     );
 }
 
-/// `-- polar`: walking at 0.5 m/s in 36 directions (every 10°), 10 s each.
+/// The physics of `backend=rapier|native` among the arguments (default rapier).
+fn backend_arg(args: &[String]) -> Backend {
+    match args.iter().find_map(|a| a.strip_prefix("backend=")) {
+        Some("native") => Backend::Native,
+        Some("rapier") | None => Backend::Rapier,
+        Some(other) => panic!("backend={other}: expected rapier or native"),
+    }
+}
+
+/// `-- polar [backend=native]`: walking at 0.5 m/s in 36 directions (every 10°), 10 s each.
 fn polar(args: &[String]) {
     let desc = Arc::new(RobotDescription::load(Path::new("robots/bolt")).unwrap());
-    let rows = polar_walk(&desc, &overrides(args), 0.5, 36, 10.0).unwrap();
+    let rows = match backend_arg(args) {
+        Backend::Rapier => polar_walk(&desc, &overrides(args), 0.5, 36, 10.0).unwrap(),
+        backend => polar_on(&desc, &overrides(args), backend),
+    };
     println!("| direction deg | cmd vx | cmd vy | mean vx | mean vy | survived s | end |");
     println!("|---|---|---|---|---|---|---|");
     for r in &rows {
@@ -292,6 +301,49 @@ fn polar(args: &[String]) {
         "polar walk: {ok}/{} directions survived, mean |velocity error| {err:.3} m/s",
         rows.len()
     );
+}
+
+/// [`polar_walk`] on another backend, one direction after another.
+fn polar_on(
+    desc: &Arc<RobotDescription>,
+    options: &BipedExpertOptions,
+    backend: Backend,
+) -> Vec<PolarRow> {
+    (0..36)
+        .map(|i| {
+            let deg = 10.0 * i as f64;
+            let (s, c) = deg.to_radians().sin_cos();
+            let command = [0.5 * c, 0.5 * s];
+            let schedule = vec![GaitCommand {
+                t: 0.0,
+                gait: BipedGait::Walk,
+                vx: command[0],
+                vy: command[1],
+            }];
+            let opts = SimOptions {
+                backend,
+                ..SimOptions::default()
+            };
+            let mut sim = Simulator::new(desc.clone(), opts).unwrap();
+            sim.set_state(&desc.nominal_q(), &DVector::zeros(desc.model.nv()))
+                .unwrap();
+            let mut expert = BipedDcmExpert::new(desc, options.clone(), schedule).unwrap();
+            let out = run_episode(
+                &mut sim,
+                &mut expert,
+                &EpisodeOptions::for_robot(desc, 10.0),
+            )
+            .unwrap();
+            PolarRow {
+                direction_deg: deg,
+                command,
+                achieved: out.mean_velocity,
+                survived_s: out.survived_s,
+                survived: out.survived(),
+                termination: out.termination.map(|r| r.as_str().to_string()),
+            }
+        })
+        .collect()
 }
 
 /// `-- replay <episodes.parquet>`: reruns an eval table's expert episodes (gait, held vx and
