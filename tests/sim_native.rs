@@ -239,21 +239,69 @@ fn momentum_error(desc: &Arc<RobotDescription>, dt: f64) -> (f64, f64) {
 }
 
 #[test]
-fn in_free_flight_momentum_follows_gravity_alone_to_first_order_in_dt() {
+fn in_free_flight_momentum_follows_gravity_alone() {
     let desc = robot("go2");
-    let (p1, l1) = momentum_error(&desc, 1e-3);
-    let (p2, l2) = momentum_error(&desc, 5e-4);
-    eprintln!("momentum error at 1 ms {p1:.2e} / {l1:.2e}, at 0.5 ms {p2:.2e} / {l2:.2e}");
     let m = desc.model.total_mass();
-    // Internal torques cancel exactly; what remains is semi-implicit Euler's O(dt) error.
-    assert!(
-        p1 < 0.01 * m && l1 < 0.01,
-        "at 1 ms: {p1} kg m/s, {l1} kg m²/s"
+    for dt in [1e-3, 5e-4] {
+        let (p, l) = momentum_error(&desc, dt);
+        eprintln!("momentum error after 0.5 s at dt {dt}: {p:.2e} kg m/s, {l:.2e} kg m²/s");
+        // The momentum projection makes the step's momentum the applied impulses' exactly;
+        // what is left is rounding (without it: 1e-2 kg m/s at 1 ms, first order in dt).
+        assert!(
+            p < 1e-10 * m && l < 1e-10,
+            "at {dt} s: {p} kg m/s, {l} kg m²/s"
+        );
+    }
+}
+
+/// Go2 in the air without gravity under random joint torques (uniform in ±`amplitude` N m,
+/// redrawn every 10 ms, seeded), with its joint stops on: (linear, angular) momentum drift per
+/// second at step `dt`.
+fn random_torque_drift(desc: &Arc<RobotDescription>, seconds: f64, dt: f64) -> (f64, f64) {
+    use rand::{Rng, SeedableRng};
+    let opts = SimOptions {
+        backend: Backend::Native,
+        dt,
+        ground: false,
+        joint_limits: true,
+        gravity: [0.0; 3],
+        ..SimOptions::default()
+    };
+    let mut sim = Simulator::new(desc.clone(), opts).unwrap();
+    let (q0, v0) = flight_start(desc);
+    sim.set_state(&q0, &v0).unwrap();
+    let (p0, l0) = momentum(desc, &q0, &v0);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let mut tau = vec![0.0; desc.model.n_joints()];
+    let hold = (0.01 / dt).round() as usize;
+    let amplitude = 5.0;
+    for k in 0..(seconds / dt).round() as usize {
+        if k % hold == 0 {
+            tau.iter_mut()
+                .for_each(|t| *t = rng.gen_range(-amplitude..amplitude));
+        }
+        sim.step(&tau).unwrap();
+    }
+    let s = sim.state();
+    let (p, l) = momentum(desc, &s.q, &s.v);
+    ((p - p0).norm() / seconds, (l - l0).norm() / seconds)
+}
+
+#[test]
+fn without_gravity_random_internal_torques_leave_momentum_unchanged() {
+    let desc = robot("go2");
+    let m = desc.model.total_mass();
+    let (p, l) = random_torque_drift(&desc, 2.0, 1e-3);
+    eprintln!(
+        "zero-g momentum drift under random torques: {p:.2e} kg m/s, {l:.2e} kg m²/s per second"
     );
+    // Issue 15: linear momentum exactly (rounding only), angular to 1e-6 per second. The
+    // torques hit the joint stops too: their impulses are internal and must not leak.
     assert!(
-        p2 < 0.6 * p1 && l2 < 0.6 * l1,
-        "no first-order convergence: {p1} -> {p2}, {l1} -> {l2}"
+        p < 1e-10 * m,
+        "linear momentum drifts {p} kg m/s per second"
     );
+    assert!(l < 1e-6, "angular momentum drifts {l} kg m²/s per second");
 }
 
 #[test]
@@ -262,26 +310,59 @@ fn without_gravity_internal_torques_leave_momentum_unchanged() {
     let (q0, v0) = flight_start(&desc);
     let (p0, l0) = momentum(&desc, &q0, &v0);
     let seconds = 2.0;
-    let drift = |dt: f64| {
-        let sim = fly_under(&desc, Backend::Native, seconds, dt, [0.0; 3]);
-        let s = sim.state();
-        let (p, l) = momentum(&desc, &s.q, &s.v);
-        ((p - p0).norm() / seconds, (l - l0).norm() / seconds)
-    };
-    let (p1, l1) = drift(1e-3);
-    let (p2, l2) = drift(5e-4);
-    eprintln!("zero-g momentum drift per second at 1 ms {p1:.2e} / {l1:.2e}, at 0.5 ms {p2:.2e} / {l2:.2e}");
+    let sim = fly_under(&desc, Backend::Native, seconds, 1e-3, [0.0; 3]);
+    let s = sim.state();
+    let (p, l) = momentum(&desc, &s.q, &s.v);
+    let (p, l) = ((p - p0).norm() / seconds, (l - l0).norm() / seconds);
+    eprintln!("zero-g momentum drift per second under the PD swing: {p:.2e} / {l:.2e}");
     let m = desc.model.total_mass();
-    // The legs swing 0.3 rad at 2 Hz under PD torques of tens of N m; what is left is the
-    // integrator's O(dt) error, two to three orders below the momentum the swing moves around.
     assert!(
-        p1 < 1e-3 * m && l1 < 1e-3,
-        "at 1 ms: {p1} kg m/s and {l1} kg m²/s per second"
+        p < 1e-10 * m,
+        "linear momentum drifts {p} kg m/s per second"
     );
-    assert!(
-        p2 < 0.6 * p1 && l2 < 0.6 * l1,
-        "no first-order convergence: {p1} -> {p2}, {l1} -> {l2}"
-    );
+    assert!(l < 1e-6, "angular momentum drifts {l} kg m²/s per second");
+}
+
+#[test]
+fn a_push_in_flight_changes_momentum_by_its_impulse() {
+    // 20 N along x on the trunk for 50 ms: 1 N s of linear momentum, and the moment of the
+    // force about the centre of mass; nothing else acts (no gravity, no ground).
+    let desc = robot("go2");
+    let dt = 1e-3;
+    let opts = SimOptions {
+        backend: Backend::Native,
+        dt,
+        ground: false,
+        joint_limits: false,
+        gravity: [0.0; 3],
+        ..SimOptions::default()
+    };
+    let mut sim = Simulator::new(desc.clone(), opts).unwrap();
+    let (q0, _) = flight_start(&desc);
+    let v0 = DVector::zeros(desc.model.nv());
+    sim.set_state(&q0, &v0).unwrap();
+    let trunk = desc.model.links()[0].name.clone();
+    sim.set_pushes(vec![Push {
+        link: trunk,
+        start: 0.0,
+        duration: 0.05,
+        force: [20.0, 0.0, 0.0],
+    }])
+    .unwrap();
+    let hold = desc.nominal_joints.clone();
+    let mut tau = vec![0.0; desc.model.n_joints()];
+    for _ in 0..200 {
+        let st = sim.state();
+        let (qo, vo) = (desc.model.joint_q_offset(), desc.model.joint_v_offset());
+        for (j, t) in tau.iter_mut().enumerate() {
+            *t = desc.kp[j] * (hold[j] - st.q[qo + j]) - desc.kd[j] * st.v[vo + j];
+        }
+        sim.step(&tau).unwrap();
+    }
+    let s = sim.state();
+    let (p, _) = momentum(&desc, &s.q, &s.v);
+    let err = (p - Vector3::new(1.0, 0.0, 0.0)).norm();
+    assert!(err < 1e-9, "linear momentum {p} after a 1 N s push");
 }
 
 #[test]

@@ -9,6 +9,7 @@
 mod constraint_solver;
 mod ground_contact;
 mod mass_factor;
+mod momentum;
 
 use std::sync::Arc;
 
@@ -17,11 +18,12 @@ use nalgebra::{DVector, Vector3};
 use self::constraint_solver::{ConstraintSolver, Softness};
 use self::ground_contact::{GroundPoint, GroundShape};
 use self::mass_factor::MassFactor;
+use self::momentum::Momentum;
 use super::options::SimOptions;
 use super::state::RobotState;
 use super::SimError;
 use crate::robot::{
-    crba_at_current_kinematics, forward_kinematics, integrate_into,
+    crba_at_current_kinematics, forward_kinematics, forward_kinematics_velocity, integrate_into,
     nonlinear_effects_at_current_kinematics, normalize_configuration, BaseKind, CollisionGeometry,
     FrameId, RobotData, RobotDescription, RobotModel,
 };
@@ -87,6 +89,8 @@ pub(crate) struct NativeBackend {
     joint_v: Vec<usize>,
     stops: Vec<JointStop>,
     feet: Vec<FootSite>,
+    /// The body of the floating base (its velocity coordinates are 0..6), `None` when fixed.
+    floating_root: Option<usize>,
 }
 
 impl NativeBackend {
@@ -179,6 +183,10 @@ impl NativeBackend {
             feet.push(FootSite { frame, shape });
         }
         let max_rows = 3 * EXPECTED_CONTACT_POINTS + 2 * stops.len();
+        let floating_root = match model.base_kind() {
+            BaseKind::Floating => links.iter().position(|l| l.parent.is_none()),
+            BaseKind::Fixed => None,
+        };
         Ok(Self {
             data: model.new_data(),
             dt: options.dt,
@@ -206,6 +214,7 @@ impl NativeBackend {
             joint_v,
             stops,
             feet,
+            floating_root,
             model,
         })
     }
@@ -264,6 +273,16 @@ impl NativeBackend {
         self.solver.solve(&self.factor, &self.v_free, self.softness);
         self.read_impulses();
         self.solver.apply(&mut self.v_free);
+        // The body velocities of the data are still those of (q, v) before the step (the bias
+        // forces' velocity pass), so the momentum the step should end with costs no kinematics.
+        let target = match self.floating_root {
+            Some(_) if self.ground_free() => {
+                let before = Momentum::of(&self.model, &self.data);
+                let gravity = self.model.gravity();
+                Some(before.after(&self.model, &self.data, gravity, forces, dt))
+            }
+            _ => None,
+        };
         self.v.as_mut_slice().copy_from_slice(&self.v_free);
         if !self.v.iter().all(|x| x.is_finite()) {
             return Err(SimError::NonFinite("velocity after the step"));
@@ -272,7 +291,19 @@ impl NativeBackend {
         self.v_dt *= dt;
         integrate_into(&self.model, &self.q, &self.v_dt, &mut self.q_next);
         std::mem::swap(&mut self.q, &mut self.q_next);
-        forward_kinematics(&self.model, &mut self.data, &self.q);
+        match (target, self.floating_root) {
+            (Some((linear, angular)), Some(root)) => {
+                forward_kinematics_velocity(&self.model, &mut self.data, &self.q, &self.v);
+                let now = Momentum::of(&self.model, &self.data);
+                let base = self.data.body_placement(root);
+                if let Some(d) = now.base_correction(&base, linear, angular) {
+                    for (v, d) in self.v.iter_mut().zip(d) {
+                        *v += d;
+                    }
+                }
+            }
+            _ => forward_kinematics(&self.model, &mut self.data, &self.q),
+        }
         Ok(())
     }
 
@@ -323,6 +354,12 @@ impl NativeBackend {
                 };
             }
         }
+    }
+
+    /// Whether no ground contact row of this step carries an impulse (joint stops may: they
+    /// are internal to the robot).
+    fn ground_free(&self) -> bool {
+        (0..3 * self.points.len()).all(|r| self.solver.impulse(r) == 0.0)
     }
 
     /// Keeps this step's impulses as next step's warm start and the per-shape normal sums.
