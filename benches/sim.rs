@@ -1,6 +1,7 @@
 //! Simulation speed: steps/s on one core for Go2 standing and Bolt fixed-base tracking under
 //! each physics backend (rapier at several solver iteration counts), with the contact quality
-//! each gives, and the Go2 expert's real-time factor on each backend.
+//! each gives, Go2 in free flight (on the native backend every step is a momentum-projected
+//! one), and the Go2 expert's real-time factor on each backend.
 //!
 //! `cargo bench --bench sim` prints a markdown table (copy it into BENCHMARKS.md); the MuJoCo
 //! side of the comparison is `scripts/mujoco_bench.py`, run right after on the same machine.
@@ -107,6 +108,40 @@ fn main() {
             iterations_label(backend, iters),
             out.survived_s / 0.001 / secs,
             out.survived_s / secs
+        );
+    }
+    for (backend, iters) in settings(&[1]) {
+        let opts = SimOptions {
+            backend,
+            solver_iterations: iters,
+            ground: false,
+            ..Default::default()
+        };
+        let mut sim = Simulator::new(go2.clone(), opts).expect("sim");
+        let mut q = go2.nominal_q();
+        q[2] = 2.0;
+        sim.set_state(&q, &nalgebra::DVector::zeros(go2.model.nv()))
+            .expect("state");
+        let (qo, vo) = (go2.model.joint_q_offset(), go2.model.joint_v_offset());
+        let mut tau = vec![0.0; go2.model.n_joints()];
+        let steps = 10_000;
+        let t = Instant::now();
+        for k in 0..steps {
+            let st = sim.state();
+            let time = k as f64 * 1e-3;
+            for (j, x) in tau.iter_mut().enumerate() {
+                let target = go2.nominal_joints[j]
+                    + 0.3 * (std::f64::consts::TAU * 2.0 * time + j as f64).sin();
+                *x = go2.kp[j] * (target - st.q[qo + j]) - go2.kd[j] * st.v[vo + j];
+            }
+            sim.step(&tau).expect("step");
+        }
+        let secs = t.elapsed().as_secs_f64();
+        println!(
+            "| go2 | free flight, PD leg swing 10 s | {backend} | {} | {:.0} | {:.1} | – | – | – |",
+            iterations_label(backend, iters),
+            steps as f64 / secs,
+            steps as f64 * 1e-3 / secs
         );
     }
     let cfg = ExpertConfig::for_robot(&go2).expect("expert config");
