@@ -371,11 +371,21 @@ pub fn run_one(
 
 /// Writes the experiment's index record of `node` (its key and preimage at this run).
 pub fn record_index(store: &Store, experiment: &str, node: &Node) -> Result<(), EngineError> {
+    record_index_as(store, experiment, node.id(), node)
+}
+
+/// Records `node`'s key under `experiment`'s index as its instance `instance`.
+fn record_index_as(
+    store: &Store,
+    experiment: &str,
+    instance: &str,
+    node: &Node,
+) -> Result<(), EngineError> {
     index::write(
         store,
         experiment,
         &IndexRecord {
-            instance: node.id().to_string(),
+            instance: instance.to_string(),
             key: node.key.clone(),
             preimage: node.preimage.clone(),
         },
@@ -394,15 +404,7 @@ fn record(shared: &Shared<'_>, node: &Node) -> Result<(), EngineError> {
         .into_iter()
         .flatten()
     {
-        index::write(
-            shared.store,
-            experiment,
-            &IndexRecord {
-                instance: instance.clone(),
-                key: node.key.clone(),
-                preimage: node.preimage.clone(),
-            },
-        )?;
+        record_index_as(shared.store, experiment, instance, node)?;
     }
     Ok(())
 }
