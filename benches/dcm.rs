@@ -1,10 +1,11 @@
 //! Bolt DCM expert speed: stepper QP solve time (median, p99) and the real-time factor of a
 //! walking episode (expert + simulator). `cargo bench --bench dcm` prints a markdown table;
 //! `cargo bench --bench dcm -- grid [walk|run]` runs the 23-command walk/run grid (10 s
-//! each), `-- switch` 20 seeded 5-segment walk/run sequences, `-- polar [backend=native]` walking at 0.5 m/s
-//! in 36 directions, `-- trace <gait> <vx> [s] [sw=t:gait,...] [vy=..] [backend=native]` one episode step by step,
+//! each), `-- switch` 20 seeded 5-segment walk/run sequences, `-- polar` walking at 0.5 m/s in
+//! 36 directions, `-- trace <gait> <vx> [s] [sw=t:gait,...] [vy=..]` one episode step by step,
 //! `-- replay <eval>/episodes.parquet` an eval's expert episodes again; `name=value` arguments
-//! override expert options (tuning).
+//! override expert options (tuning), and `backend=native` runs any of them on the project's
+//! own dynamics instead of rapier.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -13,12 +14,10 @@ use std::time::Instant;
 use gaitlab::expert::biped::{
     grid_commands, nominal_offset, polar_walk, run_expert_episode, run_grid, sample_sequence,
     switch_sequences, BipedDcmExpert, BipedExpertOptions, BipedGait, DcmStepper, GaitCommand,
-    GaitParams, PolarRow, StepperInput, StepperWeights,
+    GaitParams, StepperInput, StepperWeights,
 };
 use gaitlab::robot::RobotDescription;
-use gaitlab::sim::{
-    run_episode, Backend, Controller, EpisodeOptions, SimOptions, Simulator, TerminationLimits,
-};
+use gaitlab::sim::{Backend, Controller, SimOptions, Simulator, TerminationLimits};
 use gaitlab::stages::table::read_episode_table;
 use nalgebra::{DVector, Vector2};
 
@@ -34,7 +33,15 @@ fn grid(args: &[String]) {
         Some(g) => vec![g],
         None => vec![BipedGait::Walk, BipedGait::Run],
     };
-    let rows = run_grid(&desc, &overrides(args), &gaits, &commands, 10.0).unwrap();
+    let rows = run_grid(
+        &desc,
+        &overrides(args),
+        &sim_arg(args),
+        &gaits,
+        &commands,
+        10.0,
+    )
+    .unwrap();
     println!("| gait | vx | survived s | mean vx | |error| | end |");
     println!("|---|---|---|---|---|---|");
     for r in &rows {
@@ -127,11 +134,7 @@ fn trace(args: &[String]) {
     let seconds: f64 = args.get(2).and_then(|v| v.parse().ok()).unwrap_or(10.0);
     let desc = Arc::new(RobotDescription::load(Path::new("robots/bolt")).unwrap());
     // `backend=native`: the same episode on the project's own dynamics (default rapier).
-    let opts = SimOptions {
-        backend: backend_arg(args),
-        ..SimOptions::default()
-    };
-    let mut sim = Simulator::new(desc.clone(), opts).unwrap();
+    let mut sim = Simulator::new(desc.clone(), sim_arg(args)).unwrap();
     sim.set_state(&desc.nominal_q(), &DVector::zeros(desc.model.nv()))
         .unwrap();
     // `trace seq <seed> <seconds>`: a Table II sequence instead of one command.
@@ -231,8 +234,16 @@ fn trace(args: &[String]) {
 fn switch(args: &[String]) {
     let desc = Arc::new(RobotDescription::load(Path::new("robots/bolt")).unwrap());
     let seeds: Vec<u64> = (0..20).collect();
-    let rows =
-        switch_sequences(&desc, &overrides(args), &seeds, 5, [-1.0, 1.2], [1.0, 3.0]).unwrap();
+    let rows = switch_sequences(
+        &desc,
+        &overrides(args),
+        &sim_arg(args),
+        &seeds,
+        5,
+        [-1.0, 1.2],
+        [1.0, 3.0],
+    )
+    .unwrap();
     println!("| seed | segments (gait vx @ t) | switches | length s | survived s | end |");
     println!("|---|---|---|---|---|---|");
     for r in &rows {
@@ -259,22 +270,24 @@ fn switch(args: &[String]) {
     );
 }
 
-/// The physics of `backend=rapier|native` among the arguments (default rapier).
-fn backend_arg(args: &[String]) -> Backend {
-    match args.iter().find_map(|a| a.strip_prefix("backend=")) {
+/// The simulator of `backend=rapier|native` among the arguments (default rapier), at the
+/// default step.
+fn sim_arg(args: &[String]) -> SimOptions {
+    let backend = match args.iter().find_map(|a| a.strip_prefix("backend=")) {
         Some("native") => Backend::Native,
         Some("rapier") | None => Backend::Rapier,
         Some(other) => panic!("backend={other}: expected rapier or native"),
+    };
+    SimOptions {
+        backend,
+        ..SimOptions::default()
     }
 }
 
-/// `-- polar [backend=native]`: walking at 0.5 m/s in 36 directions (every 10°), 10 s each.
+/// `-- polar`: walking at 0.5 m/s in 36 directions (every 10°), 10 s each.
 fn polar(args: &[String]) {
     let desc = Arc::new(RobotDescription::load(Path::new("robots/bolt")).unwrap());
-    let rows = match backend_arg(args) {
-        Backend::Rapier => polar_walk(&desc, &overrides(args), 0.5, 36, 10.0).unwrap(),
-        backend => polar_on(&desc, &overrides(args), backend),
-    };
+    let rows = polar_walk(&desc, &overrides(args), &sim_arg(args), 0.5, 36, 10.0).unwrap();
     println!("| direction deg | cmd vx | cmd vy | mean vx | mean vy | survived s | end |");
     println!("|---|---|---|---|---|---|---|");
     for r in &rows {
@@ -303,49 +316,6 @@ fn polar(args: &[String]) {
     );
 }
 
-/// [`polar_walk`] on another backend, one direction after another.
-fn polar_on(
-    desc: &Arc<RobotDescription>,
-    options: &BipedExpertOptions,
-    backend: Backend,
-) -> Vec<PolarRow> {
-    (0..36)
-        .map(|i| {
-            let deg = 10.0 * i as f64;
-            let (s, c) = deg.to_radians().sin_cos();
-            let command = [0.5 * c, 0.5 * s];
-            let schedule = vec![GaitCommand {
-                t: 0.0,
-                gait: BipedGait::Walk,
-                vx: command[0],
-                vy: command[1],
-            }];
-            let opts = SimOptions {
-                backend,
-                ..SimOptions::default()
-            };
-            let mut sim = Simulator::new(desc.clone(), opts).unwrap();
-            sim.set_state(&desc.nominal_q(), &DVector::zeros(desc.model.nv()))
-                .unwrap();
-            let mut expert = BipedDcmExpert::new(desc, options.clone(), schedule).unwrap();
-            let out = run_episode(
-                &mut sim,
-                &mut expert,
-                &EpisodeOptions::for_robot(desc, 10.0),
-            )
-            .unwrap();
-            PolarRow {
-                direction_deg: deg,
-                command,
-                achieved: out.mean_velocity,
-                survived_s: out.survived_s,
-                survived: out.survived(),
-                termination: out.termination.map(|r| r.as_str().to_string()),
-            }
-        })
-        .collect()
-}
-
 /// `-- replay <episodes.parquet>`: reruns an eval table's expert episodes (gait, held vx and
 /// its `switches` column) with the given overrides, and counts survivors: a switching grid's
 /// failures become a tuning set.
@@ -358,6 +328,7 @@ fn replay(args: &[String]) {
     };
     let rows = read_episode_table(Path::new(path)).expect("an eval's episodes.parquet");
     let options = overrides(&args[1..]);
+    let sim_options = sim_arg(&args[1..]);
     let parse_gait = |g: &str| BipedGait::parse(g).unwrap_or_else(|| panic!("gait `{g}`"));
     let cases: Vec<Vec<GaitCommand>> = rows
         .iter()
@@ -379,7 +350,7 @@ fn replay(args: &[String]) {
         .collect();
     let outs: Vec<_> = cases
         .par_iter()
-        .map(|c| run_expert_episode(&desc, &options, c.clone(), 10.0).unwrap())
+        .map(|c| run_expert_episode(&desc, &options, &sim_options, c.clone(), 10.0).unwrap())
         .collect();
     let mut survived = 0;
     let mut error = 0.0;
@@ -478,8 +449,14 @@ fn main() {
             vy: 0.0,
         }];
         let t0 = Instant::now();
-        let out = run_expert_episode(&desc, &BipedExpertOptions::default(), sched, 10.0)
-            .expect("episode");
+        let out = run_expert_episode(
+            &desc,
+            &BipedExpertOptions::default(),
+            &SimOptions::default(),
+            sched,
+            10.0,
+        )
+        .expect("episode");
         let wall = t0.elapsed().as_secs_f64();
         println!(
             "| episode real-time factor (10 s, vx 0.3, survived {:.1} s) | {} | {:.1} | - |",

@@ -300,47 +300,47 @@ fn edited(src: &BTreeMap<String, String>, file: &str) -> CodeInputs {
 
 #[test]
 fn an_edit_to_one_robots_expert_or_backend_leaves_the_other_robots_keys() {
-    // smoke: Go2, quadruped MPC, native dynamics. smoke_biped: Bolt, DCM stepper, rapier.
+    // smoke: Go2, quadruped MPC. smoke_biped: Bolt, DCM stepper. Both simulate on the native
+    // backend by default; smoke_biped with `sim.backend="rapier"` is the rapier variant.
     let src = sources();
     let base = CodeInputs::from_sources(&src, &lock(), RUSTC);
-    let go2 = graph_of("smoke.toml", &[], &base);
-    let bolt = graph_of("smoke_biped.toml", &[], &base);
+    let on_rapier = vec!["sim.backend=\"rapier\"".to_string()];
+    let variants: [(&str, &[String]); 3] = [
+        ("smoke.toml", &[]),
+        ("smoke_biped.toml", &[]),
+        ("smoke_biped.toml", &on_rapier),
+    ];
     let simulating = |g: &Graph| {
         let mut s = ids(g, "collect");
         s.extend(ids(g, "eval"));
         s
     };
-    for (file, moves_go2) in [
-        ("expert/biped/controller.rs", false),
-        ("sim/rapier_backend.rs", false),
-        ("expert/quadruped/controller.rs", true),
-        ("sim/native/mod.rs", true),
+    // Per edited file: which of the variants above it must rekey (all their simulating
+    // stages) and which it must leave alone (every stage).
+    for (file, moves) in [
+        ("expert/biped/controller.rs", [false, true, true]),
+        ("expert/quadruped/controller.rs", [true, false, false]),
+        ("sim/rapier_backend.rs", [false, false, true]),
+        ("sim/native/mod.rs", [true, true, false]),
     ] {
         let code = edited(&src, file);
-        let (mover, still) = if moves_go2 {
-            (&go2, &bolt)
-        } else {
-            (&bolt, &go2)
-        };
-        let mover_file = if moves_go2 {
-            "smoke.toml"
-        } else {
-            "smoke_biped.toml"
-        };
-        let still_file = if moves_go2 {
-            "smoke_biped.toml"
-        } else {
-            "smoke.toml"
-        };
-        let moved = changed(mover, &graph_of(mover_file, &[], &code));
-        for id in simulating(mover) {
-            assert!(
-                moved.contains(&id),
-                "{file}: {mover_file} {id} kept its key"
-            );
+        for ((experiment, sets), moves) in variants.iter().zip(moves) {
+            let before = graph_of(experiment, sets, &base);
+            let moved = changed(&before, &graph_of(experiment, sets, &code));
+            if moves {
+                for id in simulating(&before) {
+                    assert!(
+                        moved.contains(&id),
+                        "{file}: {experiment} {sets:?} {id} kept its key"
+                    );
+                }
+            } else {
+                assert!(
+                    moved.is_empty(),
+                    "{file} rekeyed {experiment} {sets:?}: {moved:?}"
+                );
+            }
         }
-        let kept = changed(still, &graph_of(still_file, &[], &code));
-        assert!(kept.is_empty(), "{file} rekeyed {still_file}: {kept:?}");
     }
 }
 

@@ -22,7 +22,14 @@ fn walking_at_0_3_survives_and_moves_forward() {
         vx: 0.3,
         vy: 0.0,
     }];
-    let out = run_expert_episode(&desc, &BipedExpertOptions::default(), sched, 3.0).unwrap();
+    let out = run_expert_episode(
+        &desc,
+        &BipedExpertOptions::default(),
+        &SimOptions::default(),
+        sched,
+        3.0,
+    )
+    .unwrap();
     assert!(
         out.survived(),
         "fell at {} s: {:?} {:?}",
@@ -169,4 +176,42 @@ fn walk_run_walk_switches_take_effect_and_survive() {
     }
     assert!(seen_run, "the run segment never started");
     assert_eq!(ex.gait(), BipedGait::Walk, "back to walking after 2 s");
+}
+
+#[test]
+fn walking_backwards_on_a_diagonal_holds_heading_on_the_native_backend() {
+    // The three polar directions (of 36, 0.5 m/s) that the native backend lost with the
+    // walking yaw hold at kb 3, db 0.1: the trunk kept turning past 130° and rolled over
+    // after 9 s. kb 5, db 0.15 holds the heading and reaches the command.
+    let desc = bolt();
+    let native = SimOptions {
+        backend: gaitlab::sim::Backend::Native,
+        ..SimOptions::default()
+    };
+    for deg in [130.0_f64, 140.0, 230.0] {
+        let (s, c) = deg.to_radians().sin_cos();
+        let command = [0.5 * c, 0.5 * s];
+        let sched = vec![GaitCommand {
+            t: 0.0,
+            gait: BipedGait::Walk,
+            vx: command[0],
+            vy: command[1],
+        }];
+        let out = run_expert_episode(&desc, &BipedExpertOptions::default(), &native, sched, 10.0)
+            .unwrap();
+        assert!(
+            out.survived(),
+            "{deg}°: fell at {} s: {:?}",
+            out.survived_s,
+            out.termination
+        );
+        let error = ((out.mean_velocity[0] - command[0]).powi(2)
+            + (out.mean_velocity[1] - command[1]).powi(2))
+        .sqrt();
+        assert!(
+            error < 0.1,
+            "{deg}°: mean velocity {:?} against {command:?}",
+            out.mean_velocity
+        );
+    }
 }

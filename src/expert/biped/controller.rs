@@ -50,11 +50,15 @@ pub struct BipedExpertOptions {
     pub run: GaitParams,
     /// Stepper QP weights.
     pub weights: StepperWeights,
-    /// Centroidal controller gains while walking. The yaw hold (kb 3, db 0.1, as running's)
-    /// keeps the trunk near the reference heading: without it fast walks yawed 90° in 6 s
-    /// (stance forces at the hip's lateral offset twist the trunk), the walk became a side-step
-    /// and the next switch to running, planned in the reference heading, fell; the switching
-    /// grid's 100 expert episodes went 93 → 100 % (`cargo bench --bench dcm -- replay`).
+    /// Centroidal controller gains while walking. The yaw hold keeps the trunk near the
+    /// reference heading: without it fast walks yawed 90° in 6 s (stance forces at the hip's
+    /// lateral offset twist the trunk), the walk became a side-step and the next switch to
+    /// running, planned in the reference heading, fell; kb 3, db 0.1 took the switching grid's
+    /// 100 expert episodes 93 → 100 % (`cargo bench --bench dcm -- replay`). Walking backwards
+    /// on a diagonal still turned the trunk past 130° on the native backend and fell (three of
+    /// the 36 polar directions); kb 5, db 0.15 walks all 36 on both backends and keeps the
+    /// switching grid at 100 (rapier) and 99 (native). kb 8, db 0.2 holds the heading within
+    /// 20° but loses two fast run → walk switches on both (`-- polar|replay ... backend=native`).
     pub centroidal: CentroidalGains,
     /// Centroidal gains while running: a yaw hold (the short stances and flights let the trunk
     /// spin, which a heading-frame stepper cannot follow: at yaw gain 1 the trunk drifted 24° in
@@ -97,8 +101,8 @@ impl Default for BipedExpertOptions {
             run: GaitParams::running(),
             weights: StepperWeights::default(),
             centroidal: CentroidalGains {
-                kb: [30.0, 5.0, 3.0],
-                db: [1.5, 1.2, 0.1],
+                kb: [30.0, 5.0, 5.0],
+                db: [1.5, 1.2, 0.15],
                 ..CentroidalGains::default()
             },
             centroidal_run: CentroidalGains {

@@ -41,14 +41,16 @@ pub fn grid_commands(lo: f64, hi: f64, n: usize) -> Vec<f64> {
         .collect()
 }
 
-/// Runs the expert from the nominal pose through a command schedule for `seconds`.
+/// Runs the expert from the nominal pose through a command schedule for `seconds`, on the
+/// simulator `sim_options` describes (backend, step).
 pub fn run_expert_episode(
     desc: &Arc<RobotDescription>,
     options: &BipedExpertOptions,
+    sim_options: &SimOptions,
     schedule: Vec<GaitCommand>,
     seconds: f64,
 ) -> Result<EpisodeOutcome, BipedError> {
-    let mut sim = Simulator::new(desc.clone(), SimOptions::default())?;
+    let mut sim = Simulator::new(desc.clone(), sim_options.clone())?;
     let q = desc.nominal_q();
     sim.set_state(&q, &nalgebra::DVector::zeros(desc.model.nv()))?;
     let mut expert = BipedDcmExpert::new(desc, options.clone(), schedule)?;
@@ -60,6 +62,7 @@ pub fn run_expert_episode(
 pub fn run_grid(
     desc: &Arc<RobotDescription>,
     options: &BipedExpertOptions,
+    sim_options: &SimOptions,
     gaits: &[BipedGait],
     commands: &[f64],
     seconds: f64,
@@ -77,7 +80,7 @@ pub fn run_grid(
                 vx,
                 vy: 0.0,
             }];
-            let out = run_expert_episode(desc, options, schedule, seconds)?;
+            let out = run_expert_episode(desc, options, sim_options, schedule, seconds)?;
             Ok(GridRow {
                 gait,
                 vx,
@@ -139,6 +142,7 @@ pub fn sample_sequence(seed: u64, n: usize, vx: [f64; 2], duration: [f64; 2]) ->
 pub fn switch_sequences(
     desc: &Arc<RobotDescription>,
     options: &BipedExpertOptions,
+    sim_options: &SimOptions,
     seeds: &[u64],
     n: usize,
     vx: [f64; 2],
@@ -155,7 +159,7 @@ pub fn switch_sequences(
                 .windows(2)
                 .filter(|w| w[0].gait != w[1].gait)
                 .count();
-            let out = run_expert_episode(desc, options, schedule.clone(), seconds)?;
+            let out = run_expert_episode(desc, options, sim_options, schedule.clone(), seconds)?;
             Ok(SequenceRow {
                 seed,
                 schedule,
@@ -190,6 +194,7 @@ pub struct PolarRow {
 pub fn polar_walk(
     desc: &Arc<RobotDescription>,
     options: &BipedExpertOptions,
+    sim_options: &SimOptions,
     speed: f64,
     n: usize,
     seconds: f64,
@@ -206,7 +211,7 @@ pub fn polar_walk(
                 vx: command[0],
                 vy: command[1],
             }];
-            let out = run_expert_episode(desc, options, schedule, seconds)?;
+            let out = run_expert_episode(desc, options, sim_options, schedule, seconds)?;
             Ok(PolarRow {
                 direction_deg: deg,
                 command,
