@@ -271,7 +271,7 @@ mod tests {
 
     /// A point mass of 2 kg (three coordinates) falling onto the ground.
     fn point_mass() -> MassFactor {
-        let mut f = MassFactor::new(3);
+        let mut f = MassFactor::dense(3);
         assert!(f.factor(&(DMatrix::identity(3, 3) * 2.0)));
         f
     }

@@ -146,6 +146,15 @@ impl NativeBackend {
             dofs.sort_unstable();
             chain_dofs.push(dofs);
         }
+        // Each dof's parent in the tree: the base's dofs form a chain, a joint's parent is the
+        // nearest dof above it on its body's chain (dofs are numbered parents first).
+        let mut dof_parent: Vec<Option<usize>> = (0..nv).map(|i| i.checked_sub(1)).collect();
+        for (link, dofs) in links.iter().zip(&chain_dofs) {
+            if let Some(j) = &link.joint {
+                let at = dofs.partition_point(|&d| d < j.v_index);
+                dof_parent[j.v_index] = at.checked_sub(1).map(|p| dofs[p]);
+            }
+        }
         let mut joint_v = vec![0; model.n_joints()];
         let mut stops = Vec::new();
         for link in links {
@@ -203,7 +212,7 @@ impl NativeBackend {
             v_dt: DVector::zeros(nv),
             force: vec![0.0; nv],
             v_free: vec![0.0; nv],
-            factor: MassFactor::new(nv),
+            factor: MassFactor::new(&dof_parent),
             solver: ConstraintSolver::new(nv, max_rows),
             warm: vec![[0.0; 3]; slots],
             shape_impulse: vec![0.0; shapes.len()],
