@@ -152,6 +152,9 @@ pub enum ExpertKind {
 }
 
 impl ExpertKind {
+    /// Every expert, in the order errors list them.
+    pub const ALL: [Self; 2] = [Self::BipedDcm, Self::QuadrupedMpc];
+
     /// The name as the config spells it.
     pub fn as_str(self) -> &'static str {
         match self {

@@ -26,6 +26,7 @@ use crate::sim::{run_episode, Controller, EpisodeOptions, Simulator};
 use crate::stages::code_not_run::code_not_run;
 use crate::stages::sim_options::sim_options;
 
+use super::named::Named;
 use super::collect::dataset_schema;
 use super::eval_outputs::{pushes_arg, switches_arg, write_eval_outputs, EPISODES_STEM};
 use super::eval_shards::{EvalMerge, Shard};
@@ -61,7 +62,7 @@ pub struct EvalParams {
     expert: ExpertSection,
     sim: SimSection,
     /// The grid, under its config path `eval.<name>`.
-    eval: BTreeMap<String, EvalGrid>,
+    eval: Named<EvalGrid>,
     /// What of `[rollout]` an eval reads: the training range (in-distribution flags) and the
     /// gait one-hot's names.
     rollout: TrainingRange,
@@ -145,7 +146,7 @@ impl EvalStage {
                 robot,
                 expert: cfg.expert.clone(),
                 sim: cfg.sim.clone(),
-                eval: BTreeMap::from([(grid.name.clone(), grid.clone())]),
+                eval: Named::new(grid.name.clone(), grid.clone()),
                 rollout: TrainingRange {
                     vx: cfg.rollout.vx,
                     vy: cfg.rollout.vy,
@@ -165,11 +166,7 @@ impl EvalStage {
 
     /// The grid evaluated.
     fn grid(&self) -> &EvalGrid {
-        self.params
-            .eval
-            .values()
-            .next()
-            .expect("an eval has its grid")
+        &self.params.eval.value
     }
 
     /// The gait one-hot's names (the dataset's gaits).

@@ -7,6 +7,7 @@ pub mod dagger;
 pub mod eval;
 pub mod eval_outputs;
 pub mod eval_shards;
+pub mod named;
 pub mod plot;
 pub mod policy_io;
 pub mod report;

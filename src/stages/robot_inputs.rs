@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use serde_json::json;
 
-use crate::config::schema::Observation;
+use crate::config::schema::{ExpertKind, Observation};
 use crate::config::Resolved;
 use crate::engine::key::file_digest;
 use crate::engine::stage::StageError;
@@ -76,13 +76,18 @@ pub fn load_robot(
     })?;
     let kind = resolved.config.expert.kind;
     if desc.feet.len() != kind.feet() {
+        let drives: Vec<String> = ExpertKind::ALL
+            .iter()
+            .map(|k| format!("`{}` drives {}", k.as_str(), k.feet()))
+            .collect();
         return Err(format!(
             "expert.kind (set at {}): expected an expert for a robot with {} feet, found `{}`, \
-             which drives {} feet (`biped_dcm` drives 2, `quadruped_mpc` 4)",
+             which drives {} feet ({})",
             resolved.provenance.get("expert.kind"),
             desc.feet.len(),
             kind.as_str(),
             kind.feet(),
+            drives.join(", "),
         )
         .into());
     }

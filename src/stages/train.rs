@@ -5,7 +5,6 @@
 //! (epoch, train_loss, val_loss) and `train.json` (the [`TrainRecord`]: goal, gaits, action
 //! kind, losses).
 
-use std::collections::BTreeMap;
 use std::path::Path;
 
 use serde::Serialize;
@@ -20,6 +19,7 @@ use crate::policy::{
     PolicyCheckpoint, TrainConfig, DESCRIPTION_FILE, WEIGHTS_FILE,
 };
 
+use super::named::Named;
 use super::code_not_run::no_expert_no_physics;
 use super::collect::more::COLLECT_MORE_STAGE;
 use super::collect::DATASET_DIR;
@@ -39,7 +39,7 @@ pub struct TrainParams {
     network: NetworkSection,
     train: TrainSection,
     /// The one goal trained, under its config path `goals.<policy>`.
-    goals: BTreeMap<String, GoalSpec>,
+    goals: Named<GoalSpec>,
     policy: String,
     #[serde(skip_serializing_if = "Option::is_none")]
     bc_baseline: Option<BcBaselineParams>,
@@ -82,7 +82,7 @@ impl TrainStage {
             params: TrainParams {
                 network: cfg.network.clone(),
                 train: cfg.train.clone(),
-                goals: BTreeMap::from([(policy.to_string(), goal)]),
+                goals: Named::new(policy, goal),
                 policy: policy.to_string(),
                 bc_baseline: None,
                 dagger: None,
@@ -134,11 +134,7 @@ impl TrainStage {
 
     /// The goal trained.
     fn goal(&self) -> &GoalSpec {
-        self.params
-            .goals
-            .values()
-            .next()
-            .expect("a training has its goal")
+        &self.params.goals.value
     }
 
     /// The DAgger round (0: behaviour cloning on collect, or the baseline).

@@ -96,11 +96,6 @@ impl CollectStage {
     pub fn key_params(&self) -> &CollectParams {
         &self.params
     }
-
-    /// The rollout distribution.
-    pub fn rollout(&self) -> &RolloutSection {
-        &self.params.rollout
-    }
 }
 
 /// Goal blocks a dataset stores only when the experiment's `[goals]` declares them, in
