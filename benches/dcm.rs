@@ -270,12 +270,13 @@ fn switch(args: &[String]) {
     );
 }
 
-/// The simulator of `backend=rapier|native` among the arguments (default rapier), at the
-/// default step.
+/// The simulator of `backend=rapier|native` among the arguments, at the default step. The
+/// default is native, the backend of `experiments/biped_base.toml`, so a replay of an eval
+/// stage's episodes runs on the physics that produced them.
 fn sim_arg(args: &[String]) -> SimOptions {
     let backend = match args.iter().find_map(|a| a.strip_prefix("backend=")) {
-        Some("native") => Backend::Native,
-        Some("rapier") | None => Backend::Rapier,
+        Some("native") | None => Backend::Native,
+        Some("rapier") => Backend::Rapier,
         Some(other) => panic!("backend={other}: expected rapier or native"),
     };
     SimOptions {
@@ -441,28 +442,28 @@ fn main() {
         );
     }
     let desc = Arc::new(RobotDescription::load(Path::new("robots/bolt")).expect("bolt"));
-    for gait in [BipedGait::Walk, BipedGait::Run] {
-        let sched = vec![GaitCommand {
-            t: 0.0,
-            gait,
-            vx: 0.3,
-            vy: 0.0,
-        }];
-        let t0 = Instant::now();
-        let out = run_expert_episode(
-            &desc,
-            &BipedExpertOptions::default(),
-            &SimOptions::default(),
-            sched,
-            10.0,
-        )
-        .expect("episode");
-        let wall = t0.elapsed().as_secs_f64();
-        println!(
-            "| episode real-time factor (10 s, vx 0.3, survived {:.1} s) | {} | {:.1} | - |",
-            out.survived_s,
-            gait.as_str(),
-            out.survived_s / wall
-        );
+    for backend in [Backend::Native, Backend::Rapier] {
+        let sim = SimOptions {
+            backend,
+            ..SimOptions::default()
+        };
+        for gait in [BipedGait::Walk, BipedGait::Run] {
+            let sched = vec![GaitCommand {
+                t: 0.0,
+                gait,
+                vx: 0.3,
+                vy: 0.0,
+            }];
+            let t0 = Instant::now();
+            let out = run_expert_episode(&desc, &BipedExpertOptions::default(), &sim, sched, 10.0)
+                .expect("episode");
+            let wall = t0.elapsed().as_secs_f64();
+            println!(
+                "| episode real-time factor on {backend:?} (10 s, vx 0.3, survived {:.1} s) | {} | {:.1} | - |",
+                out.survived_s,
+                gait.as_str(),
+                out.survived_s / wall
+            );
+        }
     }
 }

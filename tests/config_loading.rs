@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use gaitlab::config::schema::{Observation, Sweep};
+use gaitlab::config::schema::{ExpertKind, Observation, Sweep};
 use gaitlab::config::{load, Origin};
 use gaitlab::goal::GoalBlock;
 
@@ -198,4 +198,15 @@ fn the_biped_experiments_declare_the_four_paper_policies_with_the_next_touchdown
     .unwrap();
     let err = load(&f, &[]).unwrap_err().to_string();
     assert!(err.contains("next_touchdown"), "{err}");
+}
+
+#[test]
+fn expert_kind_all_lists_every_variant_once_under_its_config_name() {
+    // The match has no wildcard, so a new variant fails to compile here until it is listed.
+    let listed = |k: ExpertKind| match k {
+        ExpertKind::QuadrupedMpc | ExpertKind::BipedDcm => ExpertKind::ALL.contains(&k),
+    };
+    assert!(listed(ExpertKind::QuadrupedMpc) && listed(ExpertKind::BipedDcm));
+    let names: Vec<&str> = ExpertKind::ALL.iter().map(|k| k.as_str()).collect();
+    assert_eq!(names, ["biped_dcm", "quadruped_mpc"]);
 }

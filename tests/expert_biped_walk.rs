@@ -7,46 +7,46 @@ use gaitlab::expert::biped::{
     run_expert_episode, BipedDcmExpert, BipedExpertOptions, BipedGait, GaitCommand,
 };
 use gaitlab::robot::RobotDescription;
-use gaitlab::sim::{Controller, SimOptions, Simulator, TerminationLimits};
+use gaitlab::sim::{Backend, Controller, SimOptions, Simulator, TerminationLimits};
 
 fn bolt() -> Arc<RobotDescription> {
     Arc::new(RobotDescription::load(Path::new("robots/bolt")).expect("bolt description"))
 }
 
 #[test]
-fn walking_at_0_3_survives_and_moves_forward() {
+fn walking_at_0_3_survives_and_moves_forward_on_both_backends() {
     let desc = bolt();
-    let sched = vec![GaitCommand {
-        t: 0.0,
-        gait: BipedGait::Walk,
-        vx: 0.3,
-        vy: 0.0,
-    }];
-    let out = run_expert_episode(
-        &desc,
-        &BipedExpertOptions::default(),
-        &SimOptions::default(),
-        sched,
-        3.0,
-    )
-    .unwrap();
-    assert!(
-        out.survived(),
-        "fell at {} s: {:?} {:?}",
-        out.survived_s,
-        out.termination,
-        out.message
-    );
-    assert!(
-        (out.mean_velocity[0] - 0.3).abs() < 0.15,
-        "mean vx {}",
-        out.mean_velocity[0]
-    );
-    assert!(
-        out.base_height[1] > 0.25,
-        "final base height {}",
-        out.base_height[1]
-    );
+    for backend in [Backend::Native, Backend::Rapier] {
+        let sched = vec![GaitCommand {
+            t: 0.0,
+            gait: BipedGait::Walk,
+            vx: 0.3,
+            vy: 0.0,
+        }];
+        let sim = SimOptions {
+            backend,
+            ..SimOptions::default()
+        };
+        let out =
+            run_expert_episode(&desc, &BipedExpertOptions::default(), &sim, sched, 3.0).unwrap();
+        assert!(
+            out.survived(),
+            "{backend:?}: fell at {} s: {:?} {:?}",
+            out.survived_s,
+            out.termination,
+            out.message
+        );
+        assert!(
+            (out.mean_velocity[0] - 0.3).abs() < 0.15,
+            "{backend:?}: mean vx {}",
+            out.mean_velocity[0]
+        );
+        assert!(
+            out.base_height[1] > 0.25,
+            "{backend:?}: final base height {}",
+            out.base_height[1]
+        );
+    }
 }
 
 /// Steps the expert by hand, checking the published plan and counting flight ticks.

@@ -27,6 +27,7 @@ use crate::stages::code_not_run::code_not_run;
 use crate::stages::sim_options::sim_options;
 
 use super::named::Named;
+
 use super::collect::dataset_schema;
 use super::eval_outputs::{pushes_arg, switches_arg, write_eval_outputs, EPISODES_STEM};
 use super::eval_shards::{EvalMerge, Shard};

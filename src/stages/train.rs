@@ -20,6 +20,7 @@ use crate::policy::{
 };
 
 use super::named::Named;
+
 use super::code_not_run::no_expert_no_physics;
 use super::collect::more::COLLECT_MORE_STAGE;
 use super::collect::DATASET_DIR;
