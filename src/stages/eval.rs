@@ -26,6 +26,8 @@ use crate::sim::{run_episode, Controller, EpisodeOptions, Simulator};
 use crate::stages::code_not_run::code_not_run;
 use crate::stages::sim_options::sim_options;
 
+// A group of its own: sorted in, it would reorder the file's tokens and so rekey every stage
+// that reads this file; merge it into the group below with the next change that rekeys anyway.
 use super::named::Named;
 
 use super::collect::dataset_schema;

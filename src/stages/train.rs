@@ -19,6 +19,8 @@ use crate::policy::{
     PolicyCheckpoint, TrainConfig, DESCRIPTION_FILE, WEIGHTS_FILE,
 };
 
+// A group of its own: sorted in, it would reorder the file's tokens and so rekey every stage
+// that reads this file; merge it into the group below with the next change that rekeys anyway.
 use super::named::Named;
 
 use super::code_not_run::no_expert_no_physics;

@@ -3,10 +3,11 @@
 //!
 //! The factorisation is Featherstone's LᵀDL for kinematic trees (RBDA §6.5): `M = Lᵀ D L` with
 //! `L` unit lower-triangular and nonzero only where the column's dof is an ancestor of the
-//! row's. Eliminating from the leaves up creates no fill-in, so a factor costs Σ d(d+1)/2 over the
-//! dofs' depths d instead of n³/6, and a solve the sum of the depths instead of n²: for Go2 (18 dofs, legs three deep under the
-//! six base dofs) a solve touches 99 entries of `L` in each pass against 153 for a dense Cholesky's
-//! triangle, and the step does one solve per contact row.
+//! row's. Eliminating from the leaves up creates no fill-in, so a factor costs Σ d(d+1)/2 over
+//! the dofs' depths d instead of n³/6, and a solve the sum of the depths instead of n²: for Go2
+//! (18 dofs, legs three deep under the six base dofs) a solve touches 99 entries of `L` in each
+//! pass against 153 for a dense Cholesky's triangle, and the step does one solve per contact
+//! row.
 
 use nalgebra::DMatrix;
 
