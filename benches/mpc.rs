@@ -9,10 +9,12 @@
 //! `switch SEED N` for others) and prints their table and survival count; `switch-trace SEED`
 //! prints one trial's base attitude, height and contact flags every 10 ms.
 //!
-//! `MPC_TOL=1e-3` overrides the expert's clarabel tolerance in the closed-loop modes.
+//! `MPC_TOL=1e-3` overrides the expert's clarabel tolerance in the closed-loop modes, and
+//! `backend=rapier` runs them on rapier instead of the native physics (Go2's default, the
+//! backend of `experiments/quadruped_base.toml`). The real-time rows time both backends.
 //!
-//! Run: `cargo bench --bench mpc [-- grid|grid-ood|switch|switch-trace SEED]` or, sharing the
-//! release build, `cargo test --release --bench mpc [-- ...]`.
+//! Run: `cargo bench --bench mpc [-- grid|grid-ood|switch|switch-trace SEED] [backend=rapier]`
+//! or, sharing the release build, `cargo test --release --bench mpc [-- ...]`.
 
 use std::time::Duration;
 
@@ -158,11 +160,35 @@ fn expert_config(
     cfg
 }
 
+/// The simulator of `backend=rapier|native` among the arguments, at the default step; native
+/// unless told, the backend the Go2 experiments run on.
+fn sim_arg(args: &[String]) -> gaitlab::sim::SimOptions {
+    use gaitlab::sim::Backend;
+    let backend = match args.iter().find_map(|a| a.strip_prefix("backend=")) {
+        Some("native") | None => Backend::Native,
+        Some("rapier") => Backend::Rapier,
+        Some(other) => panic!("backend={other}: expected rapier or native"),
+    };
+    gaitlab::sim::SimOptions {
+        backend,
+        ..gaitlab::sim::SimOptions::default()
+    }
+}
+
 fn real_time_factor() {
     use gaitlab::expert::quadruped::grid::{run_expert_episode, ExpertEpisode};
+    use gaitlab::sim::Backend;
     let desc = go2();
     let cfg = expert_config(&desc);
-    for gait in [Gait::trot(), Gait::jump()] {
+    let backends = [Backend::Native, Backend::Rapier];
+    for (backend, gait) in backends
+        .iter()
+        .flat_map(|&b| [(b, Gait::trot()), (b, Gait::jump())])
+    {
+        let sim = gaitlab::sim::SimOptions {
+            backend,
+            ..gaitlab::sim::SimOptions::default()
+        };
         let ep = ExpertEpisode {
             gait: gait.clone(),
             cmd: VelocityCommand {
@@ -174,10 +200,9 @@ fn real_time_factor() {
             switches: Vec::new(),
             pushes: Vec::new(),
         };
-        let r = run_expert_episode(&desc, &cfg, &gaitlab::sim::SimOptions::default(), &ep)
-            .expect("episode");
+        let r = run_expert_episode(&desc, &cfg, &sim, &ep).expect("episode");
         println!(
-            "expert episode {:<5} 10 s: wall {:.2} s, real-time factor {:.1}x, survived {:.1} s, MPC median {:.3} ms p99 {:.3} ms",
+            "expert episode {backend:?} {:<5} 10 s: wall {:.2} s, real-time factor {:.1}x, survived {:.1} s, MPC median {:.3} ms p99 {:.3} ms",
             gait.name,
             r.wall_s,
             r.survived_s / r.wall_s,
@@ -188,7 +213,7 @@ fn real_time_factor() {
     }
 }
 
-fn grids(ood: bool) {
+fn grids(ood: bool, sim: &gaitlab::sim::SimOptions) {
     use gaitlab::expert::quadruped::grid::{linspace, run_grid};
     let desc = go2();
     let cfg = expert_config(&desc);
@@ -198,36 +223,25 @@ fn grids(ood: bool) {
         (linspace(-0.1, 0.5, 7), linspace(-0.3, 0.3, 7))
     };
     for gait in [Gait::trot(), Gait::jump()] {
-        let g = run_grid(
-            &desc,
-            &cfg,
-            &gaitlab::sim::SimOptions::default(),
-            &gait,
-            &vx,
-            &vy,
-            10.0,
-        )
-        .expect("grid");
-        println!("{}", g.to_markdown());
+        let g = run_grid(&desc, &cfg, sim, &gait, &vx, &vy, 10.0).expect("grid");
+        println!("{:?}\n{}", sim.backend, g.to_markdown());
     }
 }
 
 fn switch_trials(args: &[String]) {
     use gaitlab::expert::quadruped::switch_trials::{draw_trials, run_switch_trials};
+    let sim = sim_arg(args);
+    let args: Vec<&String> = args.iter().filter(|a| !a.starts_with("backend=")).collect();
     let seed = args.first().and_then(|a| a.parse().ok()).unwrap_or(7);
     let n = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(20);
     let desc = go2();
     let cfg = expert_config(&desc);
     let trials = draw_trials(seed, n);
-    let s = run_switch_trials(
-        &desc,
-        &cfg,
-        &gaitlab::sim::SimOptions::default(),
-        &trials,
-        10.0,
-    )
-    .expect("trials");
-    println!("trot -> jump -> trot, base seed {seed}, 10 s\n");
+    let s = run_switch_trials(&desc, &cfg, &sim, &trials, 10.0).expect("trials");
+    println!(
+        "trot -> jump -> trot, base seed {seed}, 10 s, {:?}\n",
+        sim.backend
+    );
     println!("{}", s.to_markdown());
 }
 
@@ -236,6 +250,12 @@ fn switch_trace(args: &[String]) {
     use gaitlab::expert::quadruped::QuadrupedMpcExpert;
     use gaitlab::gait::ContactTimeline;
     use gaitlab::sim::{Controller, Simulator, TerminationLimits};
+    let sim_options = sim_arg(args);
+    let args: Vec<String> = args
+        .iter()
+        .filter(|a| !a.starts_with("backend="))
+        .cloned()
+        .collect();
     let seed = args.first().and_then(|a| a.parse().ok()).unwrap_or(7);
     let trial = SwitchTrial::draw(seed);
     let mut ep = trial.episode(10.0);
@@ -268,7 +288,7 @@ fn switch_trace(args: &[String]) {
     }
     let desc = go2();
     let cfg = expert_config(&desc);
-    let mut sim = Simulator::new(desc.clone(), gaitlab::sim::SimOptions::default()).expect("sim");
+    let mut sim = Simulator::new(desc.clone(), sim_options).expect("sim");
     let mut ex =
         QuadrupedMpcExpert::new(desc.clone(), cfg, ep.gait.clone(), ep.cmd).expect("expert");
     for (t, g) in &ep.switches {
@@ -331,10 +351,10 @@ fn main() {
         return switch_trace(&args[i + 1..]);
     }
     if args.iter().any(|a| a == "grid") {
-        return grids(false);
+        return grids(false, &sim_arg(&args));
     }
     if args.iter().any(|a| a == "grid-ood") {
-        return grids(true);
+        return grids(true, &sim_arg(&args));
     }
     let n = 2000;
     // the settings of the previous session, for before/after ratios from one run

@@ -1,4 +1,5 @@
-//! Closed-loop Go2 expert episodes in the simulator: stand, trot forward, jump, switch.
+//! Closed-loop Go2 expert episodes in the simulator: stand, trot forward, jump, switch, pushes,
+//! on both physics backends (the Go2 experiments run on native), and a CI-sized velocity grid.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -8,14 +9,22 @@ use gaitlab::expert::quadruped::grid::{run_expert_episode, ExpertEpisode, Expert
 use gaitlab::expert::quadruped::ExpertConfig;
 use gaitlab::gait::Gait;
 use gaitlab::robot::RobotDescription;
-use gaitlab::sim::SimOptions;
+use gaitlab::sim::{Backend, SimOptions};
 
 fn go2() -> Arc<RobotDescription> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/go2");
     Arc::new(RobotDescription::load(&dir).expect("robots/go2 loads"))
 }
 
+fn on(backend: Backend) -> SimOptions {
+    SimOptions {
+        backend,
+        ..SimOptions::default()
+    }
+}
+
 fn episode(
+    backend: Backend,
     gait: Gait,
     vx: f64,
     vy: f64,
@@ -35,41 +44,97 @@ fn episode(
         switches,
         pushes: Vec::new(),
     };
-    run_expert_episode(&desc, &cfg, &SimOptions::default(), &ep).unwrap()
+    run_expert_episode(&desc, &cfg, &on(backend), &ep).unwrap()
 }
 
 #[test]
 fn stand_holds() {
-    let r = episode(Gait::stand(4), 0.0, 0.0, 1.0, Vec::new());
-    assert!(r.survived, "{r:?}");
-    assert!(r.velocity_error < 0.05);
+    for backend in Backend::ALL {
+        let r = episode(backend, Gait::stand(4), 0.0, 0.0, 1.0, Vec::new());
+        assert!(r.survived, "{backend:?}: {r:?}");
+        assert!(r.velocity_error < 0.05, "{backend:?}: {r:?}");
+    }
 }
 
 #[test]
 fn trot_walks_forward() {
-    let r = episode(Gait::trot(), 0.3, 0.0, 2.0, Vec::new());
-    assert!(r.survived, "{r:?}");
-    assert!((r.mean_velocity[0] - 0.3).abs() < 0.1, "{r:?}");
+    for backend in Backend::ALL {
+        let r = episode(backend, Gait::trot(), 0.3, 0.0, 2.0, Vec::new());
+        assert!(r.survived, "{backend:?}: {r:?}");
+        assert!((r.mean_velocity[0] - 0.3).abs() < 0.1, "{backend:?}: {r:?}");
+    }
 }
 
 #[test]
 fn jump_survives() {
-    let r = episode(Gait::jump(), 0.0, 0.0, 2.0, Vec::new());
-    assert!(r.survived, "{r:?}");
-    assert!(r.velocity_error < 0.1, "{r:?}");
+    for backend in Backend::ALL {
+        let r = episode(backend, Gait::jump(), 0.0, 0.0, 2.0, Vec::new());
+        assert!(r.survived, "{backend:?}: {r:?}");
+        assert!(r.velocity_error < 0.1, "{backend:?}: {r:?}");
+    }
 }
 
 #[test]
 fn trot_jump_trot_switches_survive() {
-    let r = episode(
-        Gait::trot(),
-        0.2,
-        0.0,
-        3.0,
-        vec![(0.93, Gait::jump()), (2.07, Gait::trot())],
-    );
-    assert!(r.survived, "{r:?}");
-    assert!(r.mean_velocity[0] > 0.05, "{r:?}");
+    for backend in Backend::ALL {
+        let r = episode(
+            backend,
+            Gait::trot(),
+            0.2,
+            0.0,
+            3.0,
+            vec![(0.93, Gait::jump()), (2.07, Gait::trot())],
+        );
+        assert!(r.survived, "{backend:?}: {r:?}");
+        assert!(r.mean_velocity[0] > 0.05, "{backend:?}: {r:?}");
+    }
+}
+
+#[test]
+fn a_ci_sized_grid_tracks_every_command_on_the_native_backend() {
+    // The corners and centre of the issue-4 7x7 grid (vx in [-0.1, 0.5], vy in [-0.3, 0.3]),
+    // 4 s each: the cells where a regression of the physics or the MPC shows first. The bars
+    // are the 10 s grid's (mean error <= 0.05 / 0.10 m/s trot / jump) with the 4 s episodes'
+    // start-up transient allowed for in the per-cell bound.
+    let desc = go2();
+    let cfg = ExpertConfig::for_robot(&desc).unwrap();
+    let cells = [
+        (-0.1, -0.3),
+        (-0.1, 0.3),
+        (0.2, 0.0),
+        (0.5, -0.3),
+        (0.5, 0.3),
+    ];
+    for (gait, mean_bar, cell_bar) in [(Gait::trot(), 0.05, 0.1), (Gait::jump(), 0.10, 0.15)] {
+        let mut errors = Vec::new();
+        for &(vx, vy) in &cells {
+            let ep = ExpertEpisode {
+                gait: gait.clone(),
+                cmd: VelocityCommand {
+                    vx,
+                    vy,
+                    yaw_rate: 0.0,
+                },
+                seconds: 4.0,
+                switches: Vec::new(),
+                pushes: Vec::new(),
+            };
+            let r = run_expert_episode(&desc, &cfg, &on(Backend::Native), &ep).unwrap();
+            assert!(r.survived, "{} ({vx}, {vy}): {r:?}", gait.name);
+            assert!(
+                r.velocity_error < cell_bar,
+                "{} ({vx}, {vy}): {r:?}",
+                gait.name
+            );
+            errors.push(r.velocity_error);
+        }
+        let mean = errors.iter().sum::<f64>() / errors.len() as f64;
+        assert!(
+            mean <= mean_bar,
+            "{}: mean error {mean} over {errors:?}",
+            gait.name
+        );
+    }
 }
 
 #[test]
@@ -132,8 +197,13 @@ fn trot_survives_a_lateral_push() {
                 force: [0.0, fy, 0.0],
             }],
         };
-        let r = run_expert_episode(&desc, &cfg, &SimOptions::default(), &ep).unwrap();
-        assert!(r.survived, "push {fy} N: {r:?}");
-        assert!((r.mean_velocity[0] - 0.5).abs() < 0.1, "push {fy} N: {r:?}");
+        for backend in Backend::ALL {
+            let r = run_expert_episode(&desc, &cfg, &on(backend), &ep).unwrap();
+            assert!(r.survived, "{backend:?}, push {fy} N: {r:?}");
+            assert!(
+                (r.mean_velocity[0] - 0.5).abs() < 0.1,
+                "{backend:?}, push {fy} N: {r:?}"
+            );
+        }
     }
 }

@@ -1,6 +1,7 @@
 //! trot → jump → trot switching regression: two of the seeded issue-4 trials that rolled over
 //! about 0.5–0.8 s after the switch to jump (seeds 12 and 25 of `cargo bench --bench mpc --
-//! switch`), shortened so the return to trot comes 1.3–1.6 s after the first jump stance.
+//! switch`), shortened so the return to trot comes 1.3–1.6 s after the first jump stance; on
+//! both physics backends.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -9,7 +10,7 @@ use gaitlab::expert::quadruped::grid::run_expert_episode;
 use gaitlab::expert::quadruped::switch_trials::SwitchTrial;
 use gaitlab::expert::quadruped::ExpertConfig;
 use gaitlab::robot::RobotDescription;
-use gaitlab::sim::SimOptions;
+use gaitlab::sim::{Backend, SimOptions};
 
 fn go2() -> Arc<RobotDescription> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/go2");
@@ -22,15 +23,24 @@ fn check(seed: u64, jump_s: f64, seconds: f64) {
     let mut trial = SwitchTrial::draw(seed);
     trial.t2 = trial.t1 + jump_s;
     let ep = trial.episode(seconds);
-    let r = run_expert_episode(&desc, &cfg, &SimOptions::default(), &ep).unwrap();
-    assert!(r.survived, "trial {trial:?}: {r:?}");
-    // tracks the command through both switches
-    let (ex, ey) = (
-        r.mean_velocity[0] - trial.cmd.vx,
-        r.mean_velocity[1] - trial.cmd.vy,
-    );
-    assert!(ex.abs() < 0.1 && ey.abs() < 0.1, "trial {trial:?}: {r:?}");
-    assert_eq!(r.mpc.failures, 0, "{r:?}");
+    for backend in Backend::ALL {
+        let sim = SimOptions {
+            backend,
+            ..SimOptions::default()
+        };
+        let r = run_expert_episode(&desc, &cfg, &sim, &ep).unwrap();
+        assert!(r.survived, "{backend:?}, trial {trial:?}: {r:?}");
+        // tracks the command through both switches
+        let (ex, ey) = (
+            r.mean_velocity[0] - trial.cmd.vx,
+            r.mean_velocity[1] - trial.cmd.vy,
+        );
+        assert!(
+            ex.abs() < 0.1 && ey.abs() < 0.1,
+            "{backend:?}, trial {trial:?}: {r:?}"
+        );
+        assert_eq!(r.mpc.failures, 0, "{backend:?}: {r:?}");
+    }
 }
 
 #[test]
