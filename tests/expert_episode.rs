@@ -96,8 +96,6 @@ fn a_ci_sized_grid_tracks_every_command_on_the_native_backend() {
     // 4 s each: the cells where a regression of the physics or the MPC shows first. The bars
     // are the 10 s grid's (mean error <= 0.05 / 0.10 m/s trot / jump) with the 4 s episodes'
     // start-up transient allowed for in the per-cell bound.
-    let desc = go2();
-    let cfg = ExpertConfig::for_robot(&desc).unwrap();
     let cells = [
         (-0.1, -0.3),
         (-0.1, 0.3),
@@ -108,18 +106,7 @@ fn a_ci_sized_grid_tracks_every_command_on_the_native_backend() {
     for (gait, mean_bar, cell_bar) in [(Gait::trot(), 0.05, 0.1), (Gait::jump(), 0.10, 0.15)] {
         let mut errors = Vec::new();
         for &(vx, vy) in &cells {
-            let ep = ExpertEpisode {
-                gait: gait.clone(),
-                cmd: VelocityCommand {
-                    vx,
-                    vy,
-                    yaw_rate: 0.0,
-                },
-                seconds: 4.0,
-                switches: Vec::new(),
-                pushes: Vec::new(),
-            };
-            let r = run_expert_episode(&desc, &cfg, &on(Backend::Native), &ep).unwrap();
+            let r = episode(Backend::Native, gait.clone(), vx, vy, 4.0, Vec::new());
             assert!(r.survived, "{} ({vx}, {vy}): {r:?}", gait.name);
             assert!(
                 r.velocity_error < cell_bar,
