@@ -56,8 +56,9 @@ pub struct EpisodeArgs {
     /// Write a stick-figure animation (side and top view) here.
     #[arg(long)]
     pub gif: Option<PathBuf>,
-    /// Physics backend: `rapier` or `native` (the project's own dynamics).
-    #[arg(long, default_value = "rapier", value_parser = Backend::from_str)]
+    /// Physics backend: `native` (the project's own dynamics, what both robots' experiments run
+    /// on, so a policy episode here reproduces its eval stage) or `rapier` (the reference).
+    #[arg(long, default_value = "native", value_parser = Backend::from_str)]
     pub backend: Backend,
     /// Print the report as JSON.
     #[arg(long)]
