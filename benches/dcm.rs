@@ -7,6 +7,10 @@
 //! override expert options (tuning), and `backend=native` runs any of them on the project's
 //! own dynamics instead of rapier.
 
+#[path = "common/sim_arg.rs"]
+mod sim_arg;
+use sim_arg::sim_arg;
+
 use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
@@ -268,21 +272,6 @@ fn switch(args: &[String]) {
         rows.len(),
         100.0 * ok as f64 / rows.len() as f64
     );
-}
-
-/// The simulator of `backend=rapier|native` among the arguments, at the default step. The
-/// default is native, the backend of `experiments/biped_base.toml`, so a replay of an eval
-/// stage's episodes runs on the physics that produced them.
-fn sim_arg(args: &[String]) -> SimOptions {
-    let backend = match args.iter().find_map(|a| a.strip_prefix("backend=")) {
-        Some("native") | None => Backend::Native,
-        Some("rapier") => Backend::Rapier,
-        Some(other) => panic!("backend={other}: expected rapier or native"),
-    };
-    SimOptions {
-        backend,
-        ..SimOptions::default()
-    }
 }
 
 /// `-- polar`: walking at 0.5 m/s in 36 directions (every 10°), 10 s each.

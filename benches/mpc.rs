@@ -16,6 +16,10 @@
 //! Run: `cargo bench --bench mpc [-- grid|grid-ood|switch|switch-trace SEED] [backend=rapier]`
 //! or, sharing the release build, `cargo test --release --bench mpc [-- ...]`.
 
+#[path = "common/sim_arg.rs"]
+mod sim_arg;
+use sim_arg::sim_arg;
+
 use std::time::Duration;
 
 use gaitlab::expert::quadruped::foothold::{
@@ -158,21 +162,6 @@ fn expert_config(
         cfg.mpc.tolerance = t;
     }
     cfg
-}
-
-/// The simulator of `backend=rapier|native` among the arguments, at the default step; native
-/// unless told, the backend the Go2 experiments run on.
-fn sim_arg(args: &[String]) -> gaitlab::sim::SimOptions {
-    use gaitlab::sim::Backend;
-    let backend = match args.iter().find_map(|a| a.strip_prefix("backend=")) {
-        Some("native") | None => Backend::Native,
-        Some("rapier") => Backend::Rapier,
-        Some(other) => panic!("backend={other}: expected rapier or native"),
-    };
-    gaitlab::sim::SimOptions {
-        backend,
-        ..gaitlab::sim::SimOptions::default()
-    }
 }
 
 fn real_time_factor() {
