@@ -4,10 +4,11 @@
 //! each), `-- switch` 20 seeded 5-segment walk/run sequences, `-- polar` walking at 0.5 m/s in
 //! 36 directions, `-- trace <gait> <vx> [s] [sw=t:gait,...] [vy=..]` one episode step by step,
 //! `-- replay <eval>/episodes.parquet` an eval's expert episodes again; `name=value` arguments
-//! override expert options (tuning), and `backend=native` runs any of them on the project's
-//! own dynamics instead of rapier.
+//! override expert options (tuning), and `backend=rapier` runs any of them on rapier instead of
+//! the project's own dynamics (the native backend, Bolt's default).
 
 #[path = "common/sim_arg.rs"]
+#[allow(dead_code)] // `without_sim_arg`: this bench finds its arguments by prefix
 mod sim_arg;
 use sim_arg::sim_arg;
 
@@ -137,7 +138,7 @@ fn trace(args: &[String]) {
     let vx: f64 = args.get(1).and_then(|v| v.parse().ok()).unwrap_or(0.5);
     let seconds: f64 = args.get(2).and_then(|v| v.parse().ok()).unwrap_or(10.0);
     let desc = Arc::new(RobotDescription::load(Path::new("robots/bolt")).unwrap());
-    // `backend=native`: the same episode on the project's own dynamics (default rapier).
+    // `backend=rapier`: the same episode on rapier (default native, Bolt's experiments' physics).
     let mut sim = Simulator::new(desc.clone(), sim_arg(args)).unwrap();
     sim.set_state(&desc.nominal_q(), &DVector::zeros(desc.model.nv()))
         .unwrap();

@@ -18,7 +18,7 @@
 
 #[path = "common/sim_arg.rs"]
 mod sim_arg;
-use sim_arg::sim_arg;
+use sim_arg::{sim_arg, without_sim_arg};
 
 use std::time::Duration;
 
@@ -220,7 +220,7 @@ fn grids(ood: bool, sim: &gaitlab::sim::SimOptions) {
 fn switch_trials(args: &[String]) {
     use gaitlab::expert::quadruped::switch_trials::{draw_trials, run_switch_trials};
     let sim = sim_arg(args);
-    let args: Vec<&String> = args.iter().filter(|a| !a.starts_with("backend=")).collect();
+    let args = without_sim_arg(args);
     let seed = args.first().and_then(|a| a.parse().ok()).unwrap_or(7);
     let n = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(20);
     let desc = go2();
@@ -240,11 +240,7 @@ fn switch_trace(args: &[String]) {
     use gaitlab::gait::ContactTimeline;
     use gaitlab::sim::{Controller, Simulator, TerminationLimits};
     let sim_options = sim_arg(args);
-    let args: Vec<String> = args
-        .iter()
-        .filter(|a| !a.starts_with("backend="))
-        .cloned()
-        .collect();
+    let args = without_sim_arg(args);
     let seed = args.first().and_then(|a| a.parse().ok()).unwrap_or(7);
     let trial = SwitchTrial::draw(seed);
     let mut ep = trial.episode(10.0);

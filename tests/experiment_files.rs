@@ -1,28 +1,21 @@
 //! Every experiment file the repository ships resolves into a stage graph: a README command
 //! that names one must not fail on a config error after a config or schema change.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::PathBuf;
 
 use gaitlab::cli::pipeline::pipeline;
 use gaitlab::engine::Experiment;
 
-fn toml_files(dir: &Path, out: &mut Vec<PathBuf>) {
-    for e in std::fs::read_dir(dir).unwrap().flatten() {
-        let p = e.path();
-        if p.is_dir() {
-            toml_files(&p, out);
-        } else if p.extension().is_some_and(|x| x == "toml") {
-            out.push(p);
-        }
-    }
-}
-
 #[test]
 fn every_shipped_experiment_resolves_into_a_graph() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("experiments");
-    let mut files = Vec::new();
-    toml_files(&root, &mut files);
-    files.sort();
+    let files: Vec<PathBuf> = common::files(&root)
+        .into_keys()
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .map(|p| root.join(p))
+        .collect();
     // The paper's four files, the smoke tests and the DAgger ablations at least.
     assert!(files.len() >= 10, "found only {files:?}");
     for f in &files {

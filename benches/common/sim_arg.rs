@@ -16,3 +16,11 @@ pub fn sim_arg(args: &[String]) -> SimOptions {
         ..SimOptions::default()
     }
 }
+
+/// The arguments other than `backend=...`, for the benches that read positional ones.
+pub fn without_sim_arg(args: &[String]) -> Vec<String> {
+    args.iter()
+        .filter(|a| !a.starts_with("backend="))
+        .cloned()
+        .collect()
+}
